@@ -1,0 +1,26 @@
+"""GraspTune: tactile-driven execution refinement of visual grasp proposals.
+
+Public API::
+
+    from grasptune_sdk import Refiner, GraspProposal
+"""
+
+from .errors import GraspTuneError, InvalidInputError, ProposalError
+from .hookspecs import hookimpl
+from .types import BUILTIN_GRIPPER, GraspProposal, GripperSpec, Outcome, Phase, StepRecord
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "BUILTIN_GRIPPER",
+    "GraspProposal",
+    "GraspTuneError",
+    "GripperSpec",
+    "InvalidInputError",
+    "Outcome",
+    "Phase",
+    "ProposalError",
+    "StepRecord",
+    "hookimpl",
+    "__version__",
+]

@@ -1,0 +1,112 @@
+"""The contracts a plugin implements. Every component class carries a lowercase hyphenated ``name``.
+
+Kinds: ``arm``, ``tactile``, ``camera``, ``gripper``, ``proposal``, ``policy``. A class may declare
+``requires = ("module", ...)``: the optional vendor modules it imports lazily, which
+``grasptune plugins`` checks without building the component.
+
+Lifecycle of hardware-facing components: construct (connects), use, ``close()``. ``close`` stops motion
+first and is safe to call twice; every such component is a context manager.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, ClassVar, Protocol, runtime_checkable
+
+import numpy as np
+
+from .types import ActionScale, ArmState, GraspProposal, GripperSpec, TactileFrame
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .observation import Observation
+
+
+@runtime_checkable
+class ArmBackend(Protocol):
+    """Owns the TCP, the fingers and the clock of one manipulator (sim or real).
+
+    Only :mod:`grasptune_sdk.envelope` calls :meth:`servo_tcp`; everything else reads state.
+    ``sync`` advances (sim) or waits (hardware) one control period.
+    """
+
+    name: ClassVar[str]
+    action_scale: ActionScale
+    control_period_s: float
+    gripper_spec: GripperSpec
+
+    def state(self) -> ArmState: ...
+
+    def servo_tcp(self, pose_base: np.ndarray) -> None:
+        """Command the TCP toward ``pose_base`` (4x4, base frame). Non-blocking."""
+
+    def command_fingers(self, width_m: float, force_n: float) -> None:
+        """Command the finger opening (metres) with a grip-force limit (newtons)."""
+
+    def sync(self) -> None: ...
+
+    def stop(self) -> None:
+        """Stop all motion now (idempotent)."""
+
+    def close(self) -> None: ...
+
+
+@runtime_checkable
+class TactileBackend(Protocol):
+    """Reads both fingers' indentation maps (metres) on a fixed grid, convention in :mod:`.types`."""
+
+    name: ClassVar[str]
+    grid_shape: tuple[int, int]
+
+    def read(self) -> TactileFrame: ...
+
+    def close(self) -> None: ...
+
+
+@runtime_checkable
+class DepthCamera(Protocol):
+    """The policy's local depth view D_t: (64, 64) float32 metres, 0 where there is no return."""
+
+    name: ClassVar[str]
+
+    def local_depth(self) -> np.ndarray: ...
+
+    def close(self) -> None: ...
+
+
+@runtime_checkable
+class Policy(Protocol):
+    """Maps a policy-visible :class:`~grasptune_sdk.observation.Observation` to a normalised action.
+
+    ``refines = False`` (the raw controller) makes the Refiner close from the nominal proposal
+    without any refinement tick. ``act`` returns ``a in [-1, 1]^4 = [dx, dy, dz, dyaw]`` in the
+    local TCP frame, optionally with the 8-d privileged cue p_t (scripted controller only).
+    """
+
+    name: ClassVar[str]
+    refines: bool
+
+    def reset(self, proposal: GraspProposal) -> None: ...
+
+    def act(self, obs: "Observation") -> "PolicyOutput": ...
+
+
+class PolicyOutput:
+    """``action``: (4,) normalised; ``cue``: (8,) p_t or None. Plain class so policies stay cheap."""
+
+    __slots__ = ("action", "cue")
+
+    def __init__(self, action: np.ndarray, cue: np.ndarray | None = None) -> None:
+        self.action = action
+        self.cue = cue
+
+
+@runtime_checkable
+class ProposalAdapter(Protocol):
+    """Converts a generator's native output to canonical :class:`GraspProposal` s (base frame).
+
+    ``from_file`` converts a saved output; ``from_scene`` (optional) runs the generator on a
+    simulated or real observation. See ``grasptune_sdk.proposals`` for the scene input type.
+    """
+
+    name: ClassVar[str]
+
+    def from_file(self, path: str, camera_pose: np.ndarray | None = None) -> list[GraspProposal]: ...
