@@ -183,3 +183,4 @@ class Outcome:
     final_residual: np.ndarray | None = None
     held_s: float = 0.0
     final_close_trigger: str = ""
+    post_close_ready: bool | None = None

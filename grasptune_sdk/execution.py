@@ -1,0 +1,35 @@
+"""Execution timing of one grasp and the default (sensor-only) hold judge.
+
+The timing follows the paper and the simulation spec: pre-grasp 5 cm back along the approach, a 0.3 s
+approach, refinement ticks, 0.5 s final closure, a 10 cm lift over 1 s and a 3 s hold.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class ExecutionTiming:
+    """Durations in seconds and distances in metres for the scripted parts of an episode."""
+
+    pregrasp_back_m: float = 0.05
+    approach_s: float = 0.3
+    opening_margin_m: float = 0.010  # pre-grasp opening = proposal width + this margin (clipped to the gripper)
+    final_close_s: float = 0.5
+    lift_m: float = 0.10
+    lift_s: float = 1.0
+    hold_s: float = 3.0
+
+
+def default_judge(arm, min_width_m: float = 0.002) -> tuple[bool, str]:
+    """Judge a hold from the arm's own state: the fingers still stand apart on something.
+
+    Real-cell outcomes are confirmed by the operator in the trial log; this is the automatic guess.
+    """
+    state = arm.state()
+    if state.fault:
+        return False, f"arm fault at end of hold: {state.fault}"
+    if state.finger_width_m <= min_width_m:
+        return False, f"fingers closed on nothing (opening {state.finger_width_m * 1e3:.1f} mm)"
+    return True, "held"

@@ -1,0 +1,267 @@
+"""The Refiner: executes one proposal with tactile refinement. The public entry point.
+
+``execute(proposal)`` runs: validate, pre-grasp and approach, refinement ticks (policy residuals through
+the envelope, fingers by the closure schedule), final closure, post-close assessment, lift and hold, and
+returns an :class:`~grasptune_sdk.types.Outcome`. The stepwise form ``begin / step / finish`` is the same
+code path, so reinforcement learning trains on exactly the deployed loop::
+
+    obs = refiner.begin(proposal)          # None when the policy does not refine (raw)
+    while not refiner.done:
+        result = refiner.step()            # or step(action) to act from outside (PPO)
+    outcome = refiner.finish()
+
+The proposal stays fixed throughout; all residuals are relative to it. The Refiner never sleeps: the
+arm backend's ``sync()`` owns the clock (simulation steps physics, hardware waits for the period).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from .closure import ClosureConfig, ClosureSchedule
+from .contact import AREA_THRESHOLD_M, features, post_close_ready
+from .envelope import Envelope, EnvelopeBounds
+from .errors import GraspTuneError, InvalidInputError
+from .execution import ExecutionTiming, default_judge
+from .geometry import translation
+from .observation import Observation, ObservationBuilder
+from .types import GraspProposal, Outcome, Phase, StepRecord
+
+
+@dataclass(frozen=True)
+class StepResult:
+    """``obs`` is the next observation (None when refinement is over); ``record`` the tick just done."""
+
+    obs: Observation | None
+    record: StepRecord
+    done: bool
+
+
+class _Abort(Exception):
+    pass
+
+
+class Refiner:
+    """Executes grasp proposals on ``arm`` with ``tactile`` maps, ``camera`` depth and a ``policy``.
+
+    ``judge()`` returns ``(stable_hold, reason)`` after the hold (simulation: the world's judge; default:
+    the fingers still hold something). ``privileged()`` (simulation only) is attached to step records for
+    training targets and reward, and never reaches the policy.
+    """
+
+    def __init__(self, arm, tactile, policy, camera=None, *, grip_force_n: float = 10.0,
+                 closure: ClosureConfig | None = None, bounds: EnvelopeBounds | None = None,
+                 timing: ExecutionTiming | None = None, judge: Callable[[], tuple[bool, str]] | None = None,
+                 privileged: Callable[[], object] | None = None, hooks=None) -> None:
+        if not (0.0 < float(grip_force_n) <= 200.0):
+            raise InvalidInputError("grip_force_n", grip_force_n, "(0, 200] newtons")
+        self.arm, self.tactile, self.policy, self.camera = arm, tactile, policy, camera
+        self.grip_force_n = float(grip_force_n)
+        self.closure_cfg = (closure or ClosureConfig()).for_period(arm.control_period_s)
+        self.bounds = bounds or EnvelopeBounds()
+        self.timing = timing or ExecutionTiming()
+        self.judge = judge or (lambda: default_judge(arm))
+        self.privileged = privileged
+        self.hooks = hooks
+        self.area_threshold_m = float(getattr(tactile, "area_threshold_m", AREA_THRESHOLD_M))
+        self._reset_episode()
+
+    # ------------------------------------------------------------------ episode state
+    def _reset_episode(self) -> None:
+        self.proposal: GraspProposal | None = None
+        self.done = True
+        self._phase = Phase.VALIDATE
+        self._trace: list[StepRecord] = []
+        self._pending: Observation | None = None
+        self._abort_reason = ""
+        self._trigger = ""
+        self._step = 0
+        self.post_close_ready = None
+
+    @property
+    def phase(self) -> Phase:
+        return self._phase
+
+    def execute(self, proposal: GraspProposal) -> Outcome:
+        """Run one complete grasp and return its outcome."""
+        self.begin(proposal)
+        while not self.done:
+            self.step()
+        return self.finish()
+
+    # ------------------------------------------------------------------ begin
+    def begin(self, proposal: GraspProposal) -> Observation | None:
+        """Validate, move to the pre-grasp, approach; return the first observation (None for raw)."""
+        self._validate(proposal)
+        self._reset_episode()
+        self.proposal = proposal
+        self.envelope = Envelope(self.arm, proposal, self.bounds)
+        self.schedule = ClosureSchedule(self.closure_cfg)
+        self.builder = ObservationBuilder(self.arm.gripper_spec.max_opening_m, self.closure_cfg, self.bounds)
+        self.policy.reset(proposal)
+        self._opening_cmd_m = min(proposal.width_m + self.timing.opening_margin_m, self.arm.gripper_spec.max_opening_m)
+        self._emit("grasptune_episode_start", proposal=proposal, run=self)
+        try:
+            self._phase = Phase.APPROACH
+            self._approach(proposal)
+            self._phase = Phase.REFINE
+            self.done = not self.policy.refines
+            if not self.done:
+                self._pending = self._observe()
+                self.done = self._pending.closure.final_close
+                self._trigger = self._pending.closure.trigger
+            return self._pending if not self.done else None
+        except (_Abort, GraspTuneError) as exc:
+            self._fail(str(exc))
+            return None
+
+    def _validate(self, proposal: GraspProposal) -> None:
+        if not isinstance(proposal, GraspProposal):
+            raise InvalidInputError("proposal", type(proposal).__name__, "a GraspProposal")
+        max_open = self.arm.gripper_spec.max_opening_m
+        if proposal.width_m > max_open:
+            raise InvalidInputError("width_m", proposal.width_m, f"(0, {max_open}] metres for gripper {self.arm.gripper_spec.name}")
+
+    def _approach(self, proposal: GraspProposal) -> None:
+        pre = proposal.pose @ translation(0.0, 0.0, -self.timing.pregrasp_back_m)
+        self.arm.command_fingers(self._opening_cmd_m, self.grip_force_n)
+        self.envelope.move_free(pre)
+        n = self._ticks(self.timing.approach_s)
+        for k in range(1, n + 1):
+            self.envelope.scripted(proposal.pose @ translation(0.0, 0.0, -self.timing.pregrasp_back_m * (1 - k / n)))
+            self._sync_checked()
+
+    # ------------------------------------------------------------------ refinement ticks
+    def _observe(self) -> Observation:
+        t0 = time.perf_counter()
+        frame = self.tactile.read()
+        if not (np.all(np.isfinite(frame.left_m)) and np.all(np.isfinite(frame.right_m))):
+            raise _Abort("tactile frame is not finite (NaN or inf in the indentation maps)")
+        t1 = time.perf_counter()
+        depth = self.camera.local_depth() if self.camera is not None else np.zeros((64, 64), np.float32)
+        t2 = time.perf_counter()
+        f = features(frame.left_m, frame.right_m, self.area_threshold_m)
+        decision = self.schedule.update(f, self._step)
+        state = self.arm.state()
+        obs = self.builder.build(depth_m=depth, left_m=frame.left_m, right_m=frame.right_m, f=f, decision=decision,
+                                 residual=self.envelope.residual, opening_m=state.finger_width_m, step=self._step)
+        self._obs_latency = {"tactile_s": t1 - t0, "depth_s": t2 - t1, "preprocess_s": time.perf_counter() - t2}
+        return obs
+
+    def step(self, action: np.ndarray | None = None, cue: np.ndarray | None = None) -> StepResult:
+        """Apply one action (the policy's when ``action`` is None), advance one period, observe the next tick."""
+        if self.done or self._pending is None:
+            raise GraspTuneError("step() called with no refinement in progress (call begin() first)")
+        obs, latency = self._pending, dict(self._obs_latency)
+        t0 = time.perf_counter()
+        if action is None:
+            out = self.policy.act(obs)
+            action, cue = out.action, out.cue
+        t1 = time.perf_counter()
+        sent = self.envelope.refine(action, obs.closure.forward_scale)
+        if not sent.abort:
+            self._opening_cmd_m = max(self._opening_cmd_m - obs.closure.close_increment_m, 0.0)
+            self.arm.command_fingers(self._opening_cmd_m, self.grip_force_n)
+        t2 = time.perf_counter()
+        latency.update(policy_s=t1 - t0, command_s=t2 - t1)
+        record = StepRecord(
+            step=self._step, phase=Phase.REFINE, action=np.asarray(action, dtype=np.float64).reshape(-1).copy()
+            if np.size(action) else np.zeros(0), sent_delta=sent.delta, residual=sent.residual,
+            clip_reasons=sent.reasons, finger_width_m=float(obs.state[13] * self.arm.gripper_spec.max_opening_m),
+            area_left_px=obs.features.left.area_px, area_right_px=obs.features.right.area_px,
+            balance=obs.features.balance, latency_s=latency, cue=cue,
+            privileged=self.privileged() if self.privileged else None,
+        )
+        self._trace.append(record)
+        self._emit("grasptune_step", record=record)
+        if sent.abort:
+            self._fail(sent.abort)
+            return StepResult(None, record, True)
+        try:
+            self._sync_checked()
+            record.latency_s["sync_s"] = time.perf_counter() - t2
+            self._step += 1
+            self._pending = self._observe()
+        except (_Abort, GraspTuneError) as exc:
+            self._fail(str(exc))
+            return StepResult(None, record, True)
+        if self._pending.closure.final_close:
+            self.done, self._trigger = True, self._pending.closure.trigger
+        return StepResult(None if self.done else self._pending, record, self.done)
+
+    # ------------------------------------------------------------------ finish
+    def finish(self) -> Outcome:
+        """Final closure, post-close assessment, lift, hold and the verdict."""
+        if self.proposal is None:
+            raise GraspTuneError("finish() called before begin()")
+        if self._abort_reason:
+            return self._outcome(False, self._abort_reason)
+        if not self.done:
+            raise GraspTuneError("finish() called while refinement is still running (step until done)")
+        try:
+            self._phase = Phase.FINAL_CLOSE
+            self.arm.command_fingers(0.0, self.grip_force_n)
+            self._hold_for(self.timing.final_close_s)
+            self._phase = Phase.POST_CLOSE
+            frame = self.tactile.read()
+            self.post_close_features = features(frame.left_m, frame.right_m, self.area_threshold_m)
+            self.post_close_ready = post_close_ready(self.post_close_features)
+            self._phase = Phase.LIFT
+            self._lift()
+            self._phase = Phase.HOLD
+            self._hold_for(self.timing.hold_s)
+        except (_Abort, GraspTuneError) as exc:
+            self._fail(str(exc))
+            return self._outcome(False, self._abort_reason)
+        stable, reason = self.judge()
+        self._phase = Phase.DONE
+        return self._outcome(bool(stable), reason)
+
+    def _lift(self) -> None:
+        start = self.arm.state().tcp_pose_base.copy()
+        n = self._ticks(self.timing.lift_s)
+        for k in range(1, n + 1):
+            target = start.copy()
+            target[2, 3] += self.timing.lift_m * k / n  # base-frame +z
+            self.envelope.scripted(target)
+            self._sync_checked()
+
+    def _hold_for(self, seconds: float) -> None:
+        for _ in range(self._ticks(seconds)):
+            self._sync_checked()
+
+    # ------------------------------------------------------------------ helpers
+    def _ticks(self, seconds: float) -> int:
+        return max(1, int(round(seconds / self.arm.control_period_s)))
+
+    def _sync_checked(self) -> None:
+        self.arm.sync()
+        fault = self.arm.state().fault
+        if fault:
+            raise _Abort(f"arm fault: {fault}")
+
+    def _fail(self, reason: str) -> None:
+        self._abort_reason = f"aborted in {self._phase.value}: {reason}"
+        self.done = True
+        try:
+            self.arm.stop()
+        except Exception as exc:  # stopping must never mask the original reason
+            self._abort_reason += f" (stop also failed: {exc})"
+
+    def _outcome(self, stable: bool, reason: str) -> Outcome:
+        outcome = Outcome(
+            stable_hold=stable, phase=self._phase, refinement_steps=len(self._trace), reason=reason,
+            trace=tuple(self._trace), final_residual=self.envelope.residual.copy(), held_s=self.timing.hold_s if stable else 0.0,
+            final_close_trigger=self._trigger if self.policy.refines else "raw",
+            post_close_ready=getattr(self, "post_close_ready", None),
+        )
+        self._emit("grasptune_episode_end", outcome=outcome)
+        return outcome
+
+    def _emit(self, hook: str, **kwargs) -> None:
+        if self.hooks is not None:
+            getattr(self.hooks, hook)(**kwargs)
