@@ -1,0 +1,1 @@
+"""An example GraspTune plugin package."""
