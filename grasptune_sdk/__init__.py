@@ -7,6 +7,7 @@ Public API::
 
 from .errors import GraspTuneError, InvalidInputError, ProposalError
 from .hookspecs import hookimpl
+from .refiner import Refiner, StepResult
 from .types import BUILTIN_GRIPPER, GraspProposal, GripperSpec, Outcome, Phase, StepRecord
 
 __version__ = "0.1.0"
@@ -20,6 +21,8 @@ __all__ = [
     "Outcome",
     "Phase",
     "ProposalError",
+    "Refiner",
+    "StepResult",
     "StepRecord",
     "hookimpl",
     "__version__",

@@ -23,7 +23,7 @@ def _floats(field: str, text: str) -> tuple[float, ...]:
 
 
 def _classes(text: str, objects_dir: Optional[str]) -> tuple[str, ...]:
-    from grasptune_sdk.sim import available_categories
+    from grasptune_sdk.bench.categories import available_categories
 
     available = available_categories(objects_dir)
     if text == "all":

@@ -1,0 +1,107 @@
+"""``grasptune propose``: convert a generator's output (or run it on a simulated scene) to canonical proposals."""
+
+from __future__ import annotations
+
+import inspect
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+import typer
+
+from grasptune_sdk.errors import InvalidInputError
+
+from .output import emit_json, fail, json_stdout, user_errors
+
+
+def _camera_pose(path: Optional[Path]) -> Optional[np.ndarray]:
+    if path is None:
+        return None
+    try:
+        T = np.load(path, allow_pickle=False)
+    except (OSError, ValueError) as exc:
+        raise InvalidInputError("camera-pose", str(path), "a .npy file holding a 4x4 float array") from exc
+    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+        raise InvalidInputError("camera-pose", f"array of shape {T.shape}", "a finite 4x4 camera-to-base pose")
+    return T.astype(np.float64)
+
+
+def build_adapter(cls, **options):
+    """Instantiate an adapter with the options it accepts; refuse options it does not take."""
+    given = {k: v for k, v in options.items() if v is not None}
+    params = inspect.signature(cls).parameters
+    if not any(p.kind is p.VAR_KEYWORD for p in params.values()):
+        unknown = [k for k in given if k not in params]
+        if unknown:
+            flags = ", ".join("--" + k.replace("_m", "").replace("_", "-") for k in unknown)
+            raise InvalidInputError("options", flags, f"options generator {cls.name!r} accepts: "
+                                    + ", ".join(k for k in params if k != "self"))
+    return cls(**given)
+
+
+def propose(
+    generator: str = typer.Argument(..., help="Generator name (see `grasptune plugins`)."),
+    input: Optional[Path] = typer.Option(None, "--input", help="The generator's saved output or input file."),
+    scene: Optional[str] = typer.Option(None, "--scene", help="Run on a simulated scene of this category."),
+    seed: int = typer.Option(0, help="Scene seed (with --scene)."),
+    occlusion: float = typer.Option(0.0, help="Nominal occlusion (with --scene)."),
+    camera_pose: Optional[Path] = typer.Option(None, "--camera-pose", help=".npy 4x4 camera-to-base pose (OpenCV axes)."),
+    weights: Optional[str] = typer.Option(None, help="Weights file or models folder."),
+    pad_offset: Optional[float] = typer.Option(None, "--pad-offset", help="Fingertip-end to pad-centre offset (m); 0 = TCP at the fingertips."),
+    threshold: Optional[float] = typer.Option(None, help="Keep grasps scoring at least this."),
+    top: Optional[int] = typer.Option(None, "--top", help="Keep the K best grasps."),
+    allow_pickle: bool = typer.Option(False, "--allow-pickle", help="Allow loading pickled result files (runs code from the file: only for files you trust)."),
+    json_out: bool = typer.Option(False, "--json", help="Print the JSON document only."),
+) -> None:
+    """Print canonical base-frame proposals: {"frame": "base", "proposals": [...], "scene": {...}}."""
+    from grasptune_sdk.plugins import build_registry
+
+    with user_errors(), json_stdout(json_out):
+        if (input is None) == (scene is None):
+            fail("give exactly one of --input FILE or --scene CATEGORY")
+        if input is not None and not input.is_file():
+            raise InvalidInputError("input", str(input), "an existing file")
+        cls = build_registry().get("proposal", generator)
+        options = dict(weights=weights, pad_offset_m=pad_offset, threshold=threshold, top_k=top)
+        if allow_pickle:
+            options["allow_pickle"] = True
+        adapter = build_adapter(cls, **options)
+        scene_doc = None
+        if input is not None:
+            proposals = adapter.from_file(str(input), camera_pose=_camera_pose(camera_pose))
+        else:
+            proposals, scene_doc = _from_scene(adapter, scene, seed, occlusion)
+        doc = {"frame": "base", "proposals": [p.to_json() for p in proposals]}
+        if scene_doc is not None:
+            doc["scene"] = scene_doc
+    if json_out:
+        emit_json(doc)
+        return
+    for i, p in enumerate(doc["proposals"]):
+        t = p["pose"]
+        typer.echo(f"{i:3d}  score {p['score']:.3f}  width {p['width_m'] * 1e3:.1f} mm  "
+                   f"at ({t[0][3]:.3f}, {t[1][3]:.3f}, {t[2][3]:.3f}) m  [{p['source']}]")
+    if scene_doc:
+        typer.echo(f"scene: {scene_doc['category']}, admitted {scene_doc['n_admitted']} of {scene_doc['n_proposals']}")
+
+
+def _from_scene(adapter, category: str, seed: int, occlusion: float):
+    from grasptune_sdk.bench.categories import available_categories
+    from grasptune_sdk.sim import EpisodeSpec, SimWorld
+
+    if category not in available_categories(None):
+        raise InvalidInputError("scene", category, "a category from: " + ", ".join(available_categories(None)))
+    if not hasattr(adapter, "propose_sim"):
+        raise InvalidInputError("generator", adapter.name, "a generator that runs on simulated scenes")
+    with SimWorld() as world:
+        info = world.reset(EpisodeSpec(category=category, seed=seed, occlusion=occlusion))
+        proposals = list(adapter.propose_sim(world, info, np.random.default_rng(seed)))
+        verdicts = [world.screen(p) for p in proposals]
+    admitted = [p for p, v in zip(proposals, verdicts) if v.admitted]
+    scene_doc = {
+        "category": info.category, "seed": seed, "occlusion_nominal": occlusion,
+        "occlusion_achieved": float(getattr(info, "occlusion_achieved", float("nan"))),
+        "object_pose": np.asarray(info.object_pose_base).tolist(),
+        "n_proposals": len(proposals), "n_admitted": len(admitted),
+    }
+    return admitted, scene_doc

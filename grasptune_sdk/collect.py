@@ -1,0 +1,161 @@
+"""``grasptune collect``: scripted demonstrations in simulation, balanced over classes, resumable.
+
+For each class the scripted controller executes oracle proposals perturbed by a random lateral offset
+(up to ``noise_mm_max``) and yaw error (up to ``noise_deg_max``); a trajectory is kept when it reaches
+stable post-close contact (post-close readiness and a stable hold) and has at least one refinement step,
+until ``per_class`` are kept. Every attempt is logged (``attempts/<class>.jsonl``) so a resumed run
+neither repeats nor skips attempts; each kept episode is written atomically by the store.
+Workers take whole classes, so each attempts log has exactly one writer.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .bench.plan import episode_seed
+from .errors import InvalidInputError
+
+
+@dataclass(frozen=True)
+class CollectConfig:
+    """What a demonstration set is made of (stored in the store's manifest)."""
+
+    classes: tuple[str, ...]
+    per_class: int = 20
+    seed: int = 0
+    noise_mm_max: float = 12.0
+    noise_deg_max: float = 10.0
+    tactile_shape: tuple[int, int] = (200, 350)
+    grip_force_n: float = 10.0
+    objects_dir: str | None = None
+    max_attempts_per_class: int = 400
+
+    def __post_init__(self) -> None:
+        if self.per_class < 1:
+            raise InvalidInputError("per_class", self.per_class, "an integer >= 1")
+        if not self.classes:
+            raise InvalidInputError("classes", "", "at least one category")
+
+    def to_json(self) -> dict:
+        d = asdict(self)
+        d["classes"], d["tactile_shape"] = list(self.classes), list(self.tactile_shape)
+        return d
+
+
+@dataclass(frozen=True)
+class ClassReport:
+    category: str
+    kept: int
+    attempts: int
+    records: int
+
+
+def _episode_arrays(steps: list) -> dict[str, np.ndarray]:
+    obs = [o for o, _ in steps]
+    outs = [u for _, u in steps]
+    return {
+        "depth": np.stack([o.depth_m for o in obs]),
+        "tactile_left": np.stack([o.tactile_left_m for o in obs]),
+        "tactile_right": np.stack([o.tactile_right_m for o in obs]),
+        "state": np.stack([o.state for o in obs]),
+        "history": np.stack([o.history for o in obs]),
+        "cue": np.stack([np.asarray(u.cue, dtype=np.float32) for u in outs]),
+        "action": np.stack([np.asarray(u.action, dtype=np.float32) for u in outs]),
+        "area_left_px": np.array([o.features.left.area_px for o in obs], np.float32),
+        "area_right_px": np.array([o.features.right.area_px for o in obs], np.float32),
+        "peak_left_m": np.array([o.features.left.peak_m for o in obs], np.float32),
+        "peak_right_m": np.array([o.features.right.peak_m for o in obs], np.float32),
+        "soft_ready": np.array([o.closure.soft_ready for o in obs], np.float32),
+        "strict_ready": np.array([o.closure.strict_ready for o in obs], np.float32),
+    }
+
+
+def run_demo(world, policy, category: str, seed: int, noise_mm: float, noise_deg: float, grip_force_n: float):
+    """One scripted episode through the Refiner's stepwise API; returns (steps, outcome)."""
+    from .refiner import Refiner
+    from .sim import EpisodeSpec
+
+    world.reset(EpisodeSpec(category=category, seed=seed, occlusion=0.0))
+    proposal = world.oracle_proposal(noise_mm, noise_deg, rng=np.random.default_rng(seed))
+    refiner = Refiner(world.arm, world.tactile, policy, world.camera, grip_force_n=grip_force_n,
+                      judge=world.judge_hold)
+    steps = []
+    obs = refiner.begin(proposal)
+    while not refiner.done:
+        out = policy.act(obs)
+        steps.append((obs, out))
+        obs = refiner.step(out.action, out.cue).obs
+    return steps, refiner.finish()
+
+
+def collect_class(config_json: dict, category: str, out_dir: str) -> ClassReport:
+    """Collect one class until ``per_class`` episodes are kept (resuming from its attempts log)."""
+    from .controllers import ScriptedController
+    from .learn.dataset import EpisodeWriter
+    from .sim import SimWorld
+
+    cfg = CollectConfig(**{**config_json, "classes": tuple(config_json["classes"]),
+                           "tactile_shape": tuple(config_json["tactile_shape"])})
+    writer = EpisodeWriter(out_dir, cfg.to_json())
+    log_path = Path(out_dir) / "attempts" / f"{category}.jsonl"
+    log_path.parent.mkdir(parents=True, exist_ok=True)
+    tried = [json.loads(l) for l in log_path.read_text().splitlines() if l.strip()] if log_path.exists() else []
+    done_ids = writer.completed_ids()
+    kept = sum(1 for t in tried if t["kept"] and t["episode_id"] in done_ids)
+    records = sum(t.get("n_steps", 0) for t in tried if t["kept"] and t["episode_id"] in done_ids)
+    attempt = max((t["attempt"] for t in tried), default=-1) + 1
+    policy = ScriptedController()
+    with SimWorld(tactile_shape=cfg.tactile_shape, objects_dir=cfg.objects_dir, grip_force_n=cfg.grip_force_n) as world:
+        while kept < cfg.per_class and attempt < cfg.max_attempts_per_class:
+            seed = episode_seed(cfg.seed, category, 0.0, attempt)
+            rng = np.random.default_rng(seed + 1)
+            noise_mm, noise_deg = rng.uniform(0, cfg.noise_mm_max), rng.uniform(0, cfg.noise_deg_max)
+            steps, outcome = run_demo(world, policy, category, seed, noise_mm, noise_deg, cfg.grip_force_n)
+            ok = bool(outcome.stable_hold and outcome.post_close_ready and steps)
+            episode_id = f"{category}-{attempt:04d}"
+            if ok:
+                meta = {"post_close_ready": True, "stable_hold": True, "seed": seed, "noise_mm": noise_mm,
+                        "noise_deg": noise_deg, "trigger": outcome.final_close_trigger}
+                writer.write_episode(episode_id, category, _episode_arrays(steps), meta)
+                kept += 1
+                records += len(steps)
+            with open(log_path, "a") as fh:
+                fh.write(json.dumps({"attempt": attempt, "seed": seed, "kept": ok, "episode_id": episode_id,
+                                     "n_steps": len(steps), "reason": outcome.reason}) + "\n")
+                fh.flush()
+                os.fsync(fh.fileno())
+            attempt += 1
+    return ClassReport(category, kept, attempt, records)
+
+
+def collect(config: CollectConfig, out_dir: str | os.PathLike[str], workers: int = 1, on_class=None) -> list[ClassReport]:
+    """Collect every class (whole classes per worker); ``on_class(report)`` after each class."""
+    out_dir = str(out_dir)
+    reports = []
+    if workers <= 1:
+        for cat in config.classes:
+            reports.append(collect_class(config.to_json(), cat, out_dir))
+            if on_class:
+                on_class(reports[-1])
+        return reports
+    import multiprocessing as mp
+
+    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+        futures = [pool.submit(collect_class, config.to_json(), cat, out_dir) for cat in config.classes]
+        for fut in futures:
+            reports.append(fut.result())
+            if on_class:
+                on_class(reports[-1])
+    return reports
+
+
+def count_kept(out_dir: str | os.PathLike[str]) -> int:
+    """Completed episodes in a store (for progress displays)."""
+    ep = Path(out_dir) / "episodes"
+    return len(list(ep.glob("*.h5"))) if ep.is_dir() else 0
