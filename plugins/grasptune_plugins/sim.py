@@ -1,8 +1,62 @@
-"""Built-in simulation components: arm ``mujoco``, tactile ``sim-indentation``, proposal ``oracle``."""
+"""Built-in simulation components: arm ``mujoco``, tactile ``sim-indentation``, camera ``sim-depth``, proposal ``oracle``.
+
+All four are views of one :class:`grasptune_sdk.sim.SimWorld`. Arm, tactile and camera take it as their
+``world`` argument; the oracle, like every generator the eval runner drives, receives it per call::
+
+    world = SimWorld()
+    arm = registry.create("arm", "mujoco", world=world)        # the same object as world.arm would drive
+    oracle = registry.create("proposal", "oracle", noise_mm=5.0)
+    [proposal] = oracle.propose_sim(world, world.reset(EpisodeSpec("apple", seed=1)), rng)
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
 
 from grasptune_sdk import hookimpl
+from grasptune_sdk.errors import InvalidInputError
+
+
+class OracleProposals:
+    """Ground-truth antipodal grasps from the simulator, optionally perturbed (sim only)."""
+
+    name: ClassVar[str] = "oracle"
+    requires: ClassVar[tuple[str, ...]] = ("mujoco", "trimesh")
+
+    def __init__(self, world=None, noise_mm: float = 0.0, noise_deg: float = 0.0, seed: int | None = None) -> None:
+        self._world = world
+        self.noise_mm, self.noise_deg = float(noise_mm), float(noise_deg)
+        self._rng = None if seed is None else np.random.default_rng(seed)
+
+    @classmethod
+    def from_eval_config(cls, config) -> "OracleProposals":
+        """Built by the eval runner with the run's oracle noise."""
+        return cls(noise_mm=config.noise_mm, noise_deg=config.noise_deg)
+
+    def propose_sim(self, world, scene, rng: np.random.Generator) -> list:
+        """The benchmark hook: one proposal for ``world``'s current episode, perturbed with ``rng``."""
+        return [world.oracle_proposal(self.noise_mm, self.noise_deg, rng=rng)]
+
+    def from_scene(self, *_args, **_kwargs) -> list:
+        """One proposal for the bound world's current episode (base frame, canonical TCP)."""
+        if self._world is None:
+            raise InvalidInputError("world", None, "a SimWorld: OracleProposals(world=...)")
+        return [self._world.oracle_proposal(self.noise_mm, self.noise_deg, rng=self._rng)]
+
+    def from_file(self, path: str, camera_pose: np.ndarray | None = None) -> list:
+        raise InvalidInputError("proposal file", path, "none: the oracle reads the simulator, use propose_sim()")
 
 
 @hookimpl
 def grasptune_register(registry):
-    pass
+    # imported when the registry is built, not when the plugin module loads (mujoco takes ~0.2 s to import)
+    from grasptune_sdk.sim.arm import SimArm
+    from grasptune_sdk.sim.depth import WristDepthCamera
+    from grasptune_sdk.sim.tactile import SimTactile
+
+    registry.add("arm", SimArm)
+    registry.add("tactile", SimTactile)
+    registry.add("camera", WristDepthCamera)
+    registry.add("proposal", OracleProposals)

@@ -1,0 +1,121 @@
+"""The ``sim-indentation`` tactile backend: MuJoCo's native ``<tactile>`` sensor on each pad.
+
+The sensor is disabled during physics substeps (``mjDSBL_SENSOR``) and run by one ``mj_forward`` per
+:meth:`SimTactile.read`, which is what makes 200x350 taxels affordable (~4 ms for both pads, against ~3 ms per
+physics step if it ran every step; shared/specs/simulation.md section 1).
+
+Orientation. MuJoCo re-frames the plate mesh at compile time, so the order of the sensor's outputs is not the
+order the plate was described in. :class:`TaxelLayout` therefore reads the compiled taxel positions, expresses
+them in the TCP frame and builds the index map to the documented convention (:mod:`grasptune_sdk.types`):
+rows along TCP +x, columns along TCP +z (palm to fingertip), the same axes for both fingers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, ClassVar
+
+import mujoco
+import numpy as np
+
+from ..errors import InvalidInputError
+from ..types import TactileFrame
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .world import SimWorld
+
+GRID_SHAPES: tuple[tuple[int, int], ...] = ((200, 350), (100, 175))
+
+
+def _quat_mat(q: np.ndarray) -> np.ndarray:
+    out = np.zeros(9)
+    mujoco.mju_quat2Mat(out, np.asarray(q, dtype=np.float64))
+    return out.reshape(3, 3)
+
+
+@dataclass(frozen=True)
+class TaxelLayout:
+    """Where each native taxel lands in the documented ``[row, col]`` grid of one finger.
+
+    ``source`` (rows*cols,) are absolute ``sensordata`` indices in row-major output order;
+    ``x_m``/``z_m`` are the row and column centres in the TCP frame; ``face_y_m`` the taxels' y in the
+    finger body frame (0 = on the pad face).
+    """
+
+    shape: tuple[int, int]
+    source: np.ndarray
+    x_m: np.ndarray
+    z_m: np.ndarray
+    face_y_m: float
+
+    @classmethod
+    def of(cls, m: mujoco.MjModel, sensor_id: int, geom_id: int, shape: tuple[int, int]) -> "TaxelLayout":
+        mesh_id = int(m.geom_dataid[geom_id])
+        n = int(m.mesh_vertnum[mesh_id])
+        rows, cols = shape
+        if n != rows * cols:
+            raise RuntimeError(f"plate mesh has {n} vertices, expected {rows}x{cols}")
+        adr = int(m.mesh_vertadr[mesh_id])
+        verts = np.asarray(m.mesh_vert[adr:adr + n], dtype=np.float64)
+        # taxel positions in the finger body frame, whose x and z axes are the TCP's
+        p = verts @ _quat_mat(m.geom_quat[geom_id]).T + m.geom_pos[geom_id]
+        x_centres, z_centres = np.unique(np.round(p[:, 0], 7)), np.unique(np.round(p[:, 2], 7))
+        if len(x_centres) != rows or len(z_centres) != cols:
+            raise RuntimeError("plate taxels do not form the expected grid along TCP x and z")
+        r = np.searchsorted(x_centres, np.round(p[:, 0], 7))
+        c = np.searchsorted(z_centres, np.round(p[:, 2], 7))
+        source = np.empty(n, dtype=np.int64)
+        source[r * cols + c] = np.arange(n) + int(m.sensor_adr[sensor_id])
+        return cls(shape, source, x_centres, z_centres, float(np.median(p[:, 1])))
+
+    def extract(self, sensordata: np.ndarray) -> np.ndarray:
+        """(rows, cols) float32 indentation in metres from the first (depth) block of the sensor output."""
+        return sensordata[self.source].astype(np.float32).reshape(self.shape)
+
+
+class SimTactile:
+    """Both pads' native indentation maps (metres, float32), in the convention of :mod:`grasptune_sdk.types`."""
+
+    name: ClassVar[str] = "sim-indentation"
+    requires: ClassVar[tuple[str, ...]] = ("mujoco",)
+
+    def __init__(self, world: "SimWorld") -> None:
+        self._world = world
+        self._seq = 0
+
+    @property
+    def grid_shape(self) -> tuple[int, int]:
+        return self._world.tactile_shape
+
+    def read(self) -> TactileFrame:
+        """Run the sensor once on the current state (``mj_forward``; the state does not advance)."""
+        w = self._world
+        m, d = w.model, w.data
+        m.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+        try:
+            mujoco.mj_forward(m, d)
+        finally:
+            m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+        left, right = w.taxel_layouts
+        self._seq += 1
+        return TactileFrame(left.extract(d.sensordata), right.extract(d.sensordata), float(d.time), self._seq)
+
+    def close(self) -> None:
+        """Nothing to release: the world owns the model."""
+
+    def __enter__(self) -> "SimTactile":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def check_grid_shape(shape: tuple[int, int]) -> tuple[int, int]:
+    """Validate a tactile grid shape; only the two resolutions the pads are built for are accepted."""
+    try:
+        shape = (int(shape[0]), int(shape[1]))
+    except (TypeError, ValueError, IndexError):
+        raise InvalidInputError("tactile_shape", shape, " or ".join(map(str, GRID_SHAPES))) from None
+    if shape not in GRID_SHAPES:
+        raise InvalidInputError("tactile_shape", shape, " or ".join(map(str, GRID_SHAPES)))
+    return shape

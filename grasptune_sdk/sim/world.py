@@ -1,0 +1,305 @@
+"""``SimWorld``: one MuJoCo scene (table, hand, one object, one occluder) and its episode logic.
+
+Physics (model, data, servo, tactile, depth) lives in the sibling modules; this module owns the per-episode
+randomisation, the model cache and the public entry points the Refiner and eval runner call.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections import OrderedDict
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from ..errors import InvalidInputError
+from ..geometry import apply_residual
+from ..types import BUILTIN_GRIPPER, GraspProposal
+from .arm import MAX_GRIP_FORCE_N, SimArm, mat_to_quat
+from .catalogue import ObjectModel, builtin_catalogue
+from .depth import (LOCAL_DEPTH_SIZE, TABLE_IN_WORKSPACE_M, WORKSPACE_SIZE_M, ProposalViews, WristDepthCamera,
+                    circle_camera_poses, ensure_headless_gl, intrinsics)
+from .episode import EpisodeSpec, SceneInfo, draw_episode
+from .judge import PrivilegedState, judge_hold, object_pose, privileged_state
+from .occlusion import apply_occluder, parked
+from .oracle import oracle_grasp
+from .proposal import place_occluder_for_coverage, render_views
+from .scene import SceneIds, build_model, pad_solref_tc_s
+from .screen import ScreenResult, screen_proposal
+from .shapes import lowest_point_m, surface_points
+from .tactile import SimTactile, TaxelLayout, check_grid_shape
+
+PARK_POSE_BASE = np.array([[1.0, 0, 0, 0], [0, -1.0, 0, 0], [0, 0, -1.0, 0.45], [0, 0, 0, 1]])  # top-down, high
+SETTLE_S = 0.4
+MODEL_CACHE_SIZE = 4
+DEFAULT_VIEWS = dict(n_views=6, width=640, height=480, focal_px=540.0, radius_m=0.6, polar_rad=math.pi / 6)
+
+
+@dataclass
+class _Entry:
+    """One compiled model with everything derived from it (cached per object)."""
+
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    probe: mujoco.MjData
+    ids: SceneIds
+    layouts: tuple[TaxelLayout, TaxelLayout]
+    points_body: np.ndarray
+    lowest_z_m: float
+    nominal_mass: float
+    nominal_inertia: np.ndarray
+    renderers: dict[tuple[int, int], mujoco.Renderer] = field(default_factory=dict)
+
+    def close(self) -> None:
+        for r in self.renderers.values():
+            r.close()
+        self.renderers.clear()
+
+
+class SimWorld:
+    """The MuJoCo world: ``reset`` an episode, then drive ``arm`` / read ``tactile`` and ``camera``.
+
+    ``tactile_shape`` is (200, 350) or (100, 175) taxels per pad; ``objects_dir`` a folder of
+    ``<category>.obj|.stl`` meshes (metres, z up) with an optional ``objects.json`` replacing the built-in
+    catalogue; ``grip_force_n`` the grip force episodes report (and that scripted closures use).
+    """
+
+    def __init__(self, tactile_shape: tuple[int, int] = (200, 350), objects_dir: str | os.PathLike[str] | None = None,
+                 grip_force_n: float = 10.0, cache_dir: str | os.PathLike[str] | None = None) -> None:
+        self.tactile_shape = check_grid_shape(tactile_shape)
+        force = float(grip_force_n)
+        if not (math.isfinite(force) and 0.0 < force <= MAX_GRIP_FORCE_N):
+            raise InvalidInputError("grip_force_n", grip_force_n, f"(0, {MAX_GRIP_FORCE_N}] newtons")
+        self.grip_force_n = force
+        if objects_dir is None:
+            self._catalogue: dict[str, ObjectModel] = builtin_catalogue()
+        else:
+            from .meshes import load_objects_dir
+
+            self._catalogue = load_objects_dir(Path(objects_dir), cache_dir=cache_dir)
+        self._cache: OrderedDict[str, _Entry] = OrderedDict()
+        self._entry: _Entry | None = None
+        self._scene: SceneInfo | None = None
+        self._rest_com_z = 0.0
+        self.mount_pose_base = PARK_POSE_BASE.copy()
+        self.arm = SimArm(self)
+        self.tactile = SimTactile(self)
+        self.camera = WristDepthCamera(self)
+        self._closed = False
+
+    # -- model plumbing used by the backends ------------------------------------------------------------
+    @property
+    def categories(self) -> tuple[str, ...]:
+        return tuple(self._catalogue)
+
+    @property
+    def model(self) -> mujoco.MjModel:
+        return self._require().model
+
+    @property
+    def data(self) -> mujoco.MjData:
+        return self._require().data
+
+    @property
+    def ids(self) -> SceneIds:
+        return self._require().ids
+
+    @property
+    def taxel_layouts(self) -> tuple[TaxelLayout, TaxelLayout]:
+        return self._require().layouts
+
+    @property
+    def scene(self) -> SceneInfo:
+        self._require()
+        assert self._scene is not None
+        return self._scene
+
+    def renderer(self, width: int, height: int) -> mujoco.Renderer:
+        """A renderer of the current model at this size, created once and reused."""
+        entry = self._require()
+        key = (width, height)
+        if key not in entry.renderers:
+            ensure_headless_gl()
+            entry.renderers[key] = mujoco.Renderer(entry.model, height=height, width=width)
+        return entry.renderers[key]
+
+    def _require(self) -> _Entry:
+        if self._closed:
+            raise RuntimeError("SimWorld is closed")
+        if self._entry is None:
+            raise RuntimeError("call SimWorld.reset(EpisodeSpec(...)) first")
+        return self._entry
+
+    def _load(self, category: str) -> _Entry:
+        if category in self._cache:
+            self._cache.move_to_end(category)
+            return self._cache[category]
+        obj = self._catalogue[category]
+        model = build_model(obj, self.tactile_shape, self.grip_force_n)
+        model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+        ids = SceneIds.of(model)
+        layouts = tuple(TaxelLayout.of(model, s, g, self.tactile_shape)
+                        for s, g in zip(ids.tactile_sensors, (model.geom("plate_left").id, model.geom("plate_right").id)))
+        entry = _Entry(model, mujoco.MjData(model), mujoco.MjData(model), ids, layouts,  # type: ignore[arg-type]
+                       surface_points(obj), lowest_point_m(obj), float(model.body_mass[ids.object_body]),
+                       model.body_inertia[ids.object_body].copy())
+        self._cache[category] = entry
+        self._entry = entry
+        self.renderer(LOCAL_DEPTH_SIZE, LOCAL_DEPTH_SIZE)  # GL context setup (~0.1 s) belongs to loading, not ticks
+        while len(self._cache) > MODEL_CACHE_SIZE:
+            _, old = self._cache.popitem(last=False)
+            old.close()
+        return entry
+
+    # -- episodes ---------------------------------------------------------------------------------------
+    def reset(self, spec: EpisodeSpec) -> SceneInfo:
+        """Start an episode: object settled on the table, hand parked high with open fingers, occluder placed."""
+        if self._closed:
+            raise RuntimeError("SimWorld is closed")
+        draw = draw_episode(spec, self.categories)
+        friction, mass_scale, xy, yaw, rng = draw.friction, draw.mass_scale, draw.xy_m, draw.yaw_rad, draw.rng
+
+        entry = self._load(spec.category)
+        self._entry = entry
+        m, d, ids = entry.model, entry.data, entry.ids
+        mass = entry.nominal_mass * mass_scale
+        tc = pad_solref_tc_s(mass)
+        m.body_mass[ids.object_body] = mass
+        m.body_inertia[ids.object_body] = entry.nominal_inertia * mass_scale
+        m.geom_friction[ids.object_geoms, 0] = friction
+        for g in ids.pad_geoms:
+            m.geom_friction[g, 0] = friction
+            m.geom_solref[g] = (tc, 1.0)
+        apply_occluder(m, ids.occluder_geom, parked())
+        mujoco.mj_setConst(m, d)  # mass-dependent constants (invweight) as a fresh compile would have them
+
+        mujoco.mj_resetData(m, d)
+        self.mount_pose_base = PARK_POSE_BASE.copy()
+        d.mocap_pos[ids.mount_mocap] = PARK_POSE_BASE[:3, 3]
+        d.mocap_quat[ids.mount_mocap] = mat_to_quat(PARK_POSE_BASE[:3, :3])
+        q_open = BUILTIN_GRIPPER.max_opening_m / 2
+        for adr, act in zip(ids.finger_qpos, ids.act_fingers):
+            d.qpos[adr] = q_open
+            d.ctrl[act] = q_open
+            m.actuator_forcerange[act] = (-self.grip_force_n, self.grip_force_n)
+        o = ids.object_qpos
+        d.qpos[o:o + 3] = (xy[0], xy[1], -entry.lowest_z_m + 0.0005)
+        d.qpos[o + 3:o + 7] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
+        mujoco.mj_forward(m, d)
+        for _ in range(int(round(SETTLE_S / m.opt.timestep))):
+            mujoco.mj_step(m, d)
+        mujoco.mj_forward(m, d)
+        self._rest_com_z = float(d.xipos[ids.object_body][2])
+
+        placement, achieved = parked(), 0.0
+        if spec.occlusion > 0:
+            v = DEFAULT_VIEWS
+            placement, achieved = place_occluder_for_coverage(
+                m, d, ids, self.renderer(v["width"], v["height"]), float(spec.occlusion), rng,
+                self._view_poses(1)[0], v["focal_px"])
+        self._scene = SceneInfo(
+            category=spec.category, seed=int(spec.seed), object_pose_base=object_pose(d, o),
+            rest_height_m=self._rest_com_z, mass_kg=mass, friction=friction, grip_force_n=self.grip_force_n,
+            pad_solref_tc_s=tc, occlusion_nominal=float(spec.occlusion), occlusion_achieved=achieved,
+            occluder=placement, object_source=self._catalogue[spec.category].source,
+            workspace_origin=self.workspace_origin())
+        return self._scene
+
+    # -- proposal stage ---------------------------------------------------------------------------------
+    def workspace_origin(self) -> np.ndarray:
+        """Corner of VGN's 0.3 m task cube: centred on the workspace, table plane 5 cm above its bottom."""
+        return np.array([-WORKSPACE_SIZE_M / 2, -WORKSPACE_SIZE_M / 2, -TABLE_IN_WORKSPACE_M])
+
+    def _view_poses(self, n_views: int, radius_m: float = DEFAULT_VIEWS["radius_m"],
+                    polar_rad: float = DEFAULT_VIEWS["polar_rad"]) -> np.ndarray:
+        return circle_camera_poses(n_views, np.zeros(3), radius_m, polar_rad)
+
+    def proposal_views(self, n_views: int = 6, width: int = 640, height: int = 480, focal_px: float = 540.0,
+                       radius_m: float = 0.6, polar_rad: float = math.pi / 6) -> ProposalViews:
+        """Depth images from cameras on VGN's evaluation circle (occluders visible, the hand not)."""
+        entry = self._require()
+        if not (1 <= int(n_views) <= 64):
+            raise InvalidInputError("n_views", n_views, "1..64")
+        if not (8 <= width <= 640 and 8 <= height <= 480):
+            raise InvalidInputError("width/height", (width, height), "8..640 x 8..480 pixels")
+        poses = self._view_poses(int(n_views), radius_m, polar_rad)
+        depth = render_views(entry.model, entry.data, entry.ids, self.renderer(width, height), poses, focal_px)
+        return ProposalViews(depth, intrinsics(width, height, focal_px), poses, self.workspace_origin())
+
+    def oracle_proposal(self, noise_mm: float = 0.0, noise_deg: float = 0.0,
+                        rng: np.random.Generator | None = None) -> GraspProposal:
+        """Antipodal grasp from the true object pose and geometry (:mod:`.oracle`), optionally perturbed.
+
+        The perturbation is a lateral TCP offset of exactly ``noise_mm`` in a uniformly random direction of the
+        TCP x-y plane and a yaw error of exactly ``noise_deg`` with random sign. ``width_m`` is the contact
+        width across the pads (open wider before approaching).
+        """
+        entry = self._require()
+        if not (math.isfinite(noise_mm) and 0.0 <= noise_mm <= 50.0):
+            raise InvalidInputError("noise_mm", noise_mm, "[0, 50] millimetres")
+        if not (math.isfinite(noise_deg) and 0.0 <= noise_deg <= 45.0):
+            raise InvalidInputError("noise_deg", noise_deg, "[0, 45] degrees")
+        d, ids = entry.data, entry.ids
+        mujoco.mj_kinematics(entry.model, d)
+        mujoco.mj_comPos(entry.model, d)
+        T_obj = object_pose(d, ids.object_qpos)
+        pts = entry.points_body @ T_obj[:3, :3].T + T_obj[:3, 3]
+        grasp = oracle_grasp(pts, d.xipos[ids.object_body].copy(), table_z=0.0)
+        if grasp is None:
+            raise InvalidInputError("object", self.scene.category, "an object with a grasp that fits the 116 mm opening")
+        if rng is None:
+            rng = np.random.default_rng([self.scene.seed, 0x0AC1E])
+        direction = rng.uniform(0.0, 2.0 * math.pi)
+        sign = 1.0 if rng.random() < 0.5 else -1.0
+        r = noise_mm / 1000.0
+        pose = apply_residual(grasp.pose, (r * math.cos(direction), r * math.sin(direction), 0.0,
+                                           sign * math.radians(noise_deg)))
+        width = min(grasp.width_m, BUILTIN_GRIPPER.max_opening_m)
+        return GraspProposal(pose, width, score=1.0, source="oracle")
+
+    def screen(self, proposal: GraspProposal, opening_m: float | None = None) -> ScreenResult:
+        """Admission check: width, reachability, and collision of the open hand at pre-grasp and grasp."""
+        entry = self._require()
+        return screen_proposal(entry.model, entry.probe, entry.data, entry.ids, proposal, opening_m)
+
+    # -- truth ------------------------------------------------------------------------------------------
+    def privileged(self) -> PrivilegedState:
+        """Sim-only truth for the judge, reward shaping and training targets (never for a policy)."""
+        e = self._require()
+        return privileged_state(e.model, e.data, e.ids.object_body, e.ids.object_qpos, e.ids.finger_bodies,
+                                self._rest_com_z)
+
+    def judge_hold(self) -> tuple[bool, str]:
+        """After lift and hold: held iff the object is between the fingers and >= 5 cm above its rest height."""
+        return judge_hold(self.privileged())
+
+    # -- lifecycle --------------------------------------------------------------------------------------
+    def close(self) -> None:
+        """Release renderers and models; safe to call twice."""
+        if self._closed:
+            return
+        if self._entry is not None:
+            self.arm.stop()
+        for entry in self._cache.values():
+            entry.close()
+        self._cache.clear()
+        self._entry = None
+        self._closed = True
+
+    def __enter__(self) -> "SimWorld":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __del__(self) -> None:  # renderers hold GL contexts; free them even if close() was forgotten
+        try:
+            self.close()
+        except Exception:
+            pass
+
+
+__all__ = ["SimWorld", "EpisodeSpec", "SceneInfo", "PrivilegedState", "ProposalViews", "ScreenResult"]

@@ -1,0 +1,85 @@
+"""--objects meshes: loading (multi-part, missing .mtl), decomposition cache, tactile contact, bad files."""
+
+import numpy as np
+import pytest
+import trimesh
+
+from grasptune_sdk.errors import InvalidInputError
+from grasptune_sdk.sim import EpisodeSpec, SimWorld
+from grasptune_sdk.sim import meshes as meshes_mod
+from grasptune_sdk.sim.scripted import scripted_grasp
+
+
+def _write_multipart_obj(path, parts):
+    lines, offset = ["mtllib nowhere.mtl"], 0  # the .mtl does not exist
+    for i, m in enumerate(parts):
+        lines += [f"o part{i}", "usemtl missing"]
+        lines += [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in m.vertices]
+        lines += [f"f {a + 1 + offset} {b + 1 + offset} {c + 1 + offset}" for a, b, c in m.faces]
+        offset += len(m.vertices)
+    path.write_text("\n".join(lines) + "\n")
+
+
+@pytest.fixture(scope="module")
+def objects_dir(tmp_path_factory):
+    d = tmp_path_factory.mktemp("objects")
+    # a non-convex "elbow": two overlapping boxes in one OBJ (not watertight as a union)
+    a = trimesh.creation.box(extents=(0.10, 0.04, 0.04))
+    b = trimesh.creation.box(extents=(0.04, 0.04, 0.08))
+    b.apply_translation((0.03, 0.0, 0.02))
+    _write_multipart_obj(d / "elbow.obj", [a, b])
+    (d / "objects.json").write_text('{"elbow": {"mass_kg": 0.08}}')
+    return d
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("cache")  # shared: CoACD takes ~5 s on the elbow, run it once
+
+
+def test_mesh_object_loads_decomposes_and_gives_tactile_contact(objects_dir, cache):
+    with SimWorld(tactile_shape=(100, 175), objects_dir=objects_dir, cache_dir=cache) as world:
+        assert world.categories == ("elbow",)
+        scene = world.reset(EpisodeSpec("elbow", seed=1, mass_scale=1.0))
+        assert scene.mass_kg == pytest.approx(0.08) and scene.object_source.endswith("elbow.obj")
+        assert world.model.ngeom - len(world.ids.object_geoms) >= 10 and len(world.ids.object_geoms) >= 2
+        result = scripted_grasp(world, world.oracle_proposal())
+        left, right = result.closed_frame.left_m, result.closed_frame.right_m
+        assert (left > 1e-4).sum() > 100 and (right > 1e-4).sum() > 100
+        assert result.held, result.reason
+    assert list(cache.glob("*.npz"))
+
+
+def test_decomposition_is_cached(objects_dir, cache, monkeypatch):
+    meshes_mod.load_objects_dir(objects_dir, cache_dir=cache)
+
+    def boom(*_a, **_k):
+        raise AssertionError("coacd ran again despite the cache")
+
+    monkeypatch.setattr(meshes_mod, "_decompose", boom)
+    objs = meshes_mod.load_objects_dir(objects_dir, cache_dir=cache)
+    assert all(p.kind == "mesh" for p in objs["elbow"].parts)
+
+
+def test_bad_mesh_files_name_the_file(tmp_path):
+    (tmp_path / "broken.obj").write_text("this is not an obj file\nv 1 2\n")
+    with pytest.raises(InvalidInputError, match="broken.obj"):
+        meshes_mod.load_objects_dir(tmp_path, cache_dir=tmp_path / "c")
+    (tmp_path / "broken.obj").unlink()
+    flat = trimesh.Trimesh(np.array([[0, 0, 0], [0.05, 0, 0], [0, 0.05, 0], [0.05, 0.05, 0]]),
+                           np.array([[0, 1, 2], [1, 3, 2], [0, 2, 1], [1, 2, 3]]))
+    flat.export(tmp_path / "flat.stl")
+    with pytest.raises(InvalidInputError, match="flat.stl.*degenerate"):
+        meshes_mod.load_objects_dir(tmp_path, cache_dir=tmp_path / "c")
+    (tmp_path / "flat.stl").unlink()
+    big = trimesh.creation.box(extents=(60.0, 40.0, 40.0))  # millimetres by mistake
+    big.export(tmp_path / "huge.stl")
+    with pytest.raises(InvalidInputError, match="millimetres"):
+        meshes_mod.load_objects_dir(tmp_path, cache_dir=tmp_path / "c")
+
+
+def test_missing_or_empty_objects_dir(tmp_path):
+    with pytest.raises(InvalidInputError, match="objects_dir"):
+        SimWorld(objects_dir=tmp_path / "nope")
+    with pytest.raises(InvalidInputError, match="objects_dir"):
+        SimWorld(objects_dir=tmp_path)
