@@ -1,0 +1,70 @@
+"""A reinforcement-learning view of the Refiner: PPO trains on exactly the deployed loop.
+
+``reset()`` samples a class and an episode seed, perturbs the oracle proposal like the demonstrations,
+and returns the first refinement observation; ``step(action)`` applies one action through the Refiner's
+stepwise API and returns ``(next_obs | None, RewardInfo, done)``. When refinement ends, the episode is
+finished (final closure, lift, 3 s hold) inside the same call and the terminal fields are filled.
+Sim ground truth is used only for the terminal ``dropped`` flag, never for the observation.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .bench.plan import episode_seed
+from .observation import Observation
+from .refiner import Refiner
+
+
+class RefineEnv:
+    """Episodes on a :class:`~grasptune_sdk.sim.SimWorld` for the Stage III PPO trainer."""
+
+    def __init__(self, world, policy_stub, classes: tuple[str, ...], seed: int = 0, noise_mm_max: float = 12.0,
+                 noise_deg_max: float = 10.0, grip_force_n: float = 10.0) -> None:
+        self.world = world
+        self.classes = tuple(classes)
+        self.seed = seed
+        self.noise = (noise_mm_max, noise_deg_max)
+        self.grip_force_n = grip_force_n
+        self._policy = policy_stub  # only its refines flag and reset() are used: actions come from PPO
+        self._episode = 0
+        self.refiner: Refiner | None = None
+
+    def reset(self) -> Observation | None:
+        from .sim import EpisodeSpec
+
+        k = self._episode
+        self._episode += 1
+        category = self.classes[k % len(self.classes)]
+        seed = episode_seed(self.seed + 7919, category, 0.0, k)
+        rng = np.random.default_rng(seed + 1)
+        noise_mm, noise_deg = rng.uniform(0, self.noise[0]), rng.uniform(0, self.noise[1])
+        self.world.reset(EpisodeSpec(category=category, seed=seed, occlusion=0.0))
+        proposal = self.world.oracle_proposal(noise_mm, noise_deg, rng=np.random.default_rng(seed))
+        self.refiner = Refiner(self.world.arm, self.world.tactile, self._policy, self.world.camera,
+                               grip_force_n=self.grip_force_n, judge=self.world.judge_hold)
+        obs = self.refiner.begin(proposal)
+        if obs is None:  # refinement ended at once (readiness on the first tick, or an abort)
+            self.refiner.finish()
+        return obs
+
+    def step(self, action: np.ndarray):
+        from .learn.reward import RewardInfo
+
+        assert self.refiner is not None, "call reset() first"
+        result = self.refiner.step(np.asarray(action, dtype=np.float64))
+        rec = result.record
+        pending = result.obs
+        soft = bool(pending.closure.soft_ready) if pending is not None else False
+        strict = bool(pending.closure.strict_ready) if pending is not None else False
+        if not result.done:
+            return pending, RewardInfo(rec.area_left_px, rec.area_right_px, soft, strict), False
+        outcome = self.refiner.finish()
+        post = getattr(self.refiner, "post_close_features", None)
+        lifted = outcome.phase.value in ("hold", "done")
+        info = RewardInfo(
+            rec.area_left_px, rec.area_right_px, soft, strict, terminal=True, stable_hold=outcome.stable_hold,
+            dropped=lifted and not outcome.stable_hold, timeout=outcome.final_close_trigger == "limit",
+            post_area_left_px=post.left.area_px if post else 0.0, post_area_right_px=post.right.area_px if post else 0.0,
+        )
+        return None, info, True

@@ -1,0 +1,58 @@
+import pytest
+import torch
+
+from grasptune_sdk.errors import CheckpointError
+from grasptune_sdk.learn import checkpoint as ck
+from grasptune_sdk.learn.actor import ActorConfig, ActorCritic
+from grasptune_sdk.learn.encoder import ContactSemanticEncoder
+
+from .conftest import TINY
+
+
+def _modules():
+    enc = ContactSemanticEncoder(TINY)
+    with torch.no_grad():
+        enc.normalizer.tactile_scale.fill_(2e-3)
+    return {"encoder": enc, "actor": ActorCritic(ActorConfig(z_dim=TINY.z_dim, hidden=32))}
+
+
+def _x():
+    return (torch.rand(2, 64, 64),) * 3 + (torch.rand(2, 24), torch.rand(2, 3, 12))
+
+
+def test_round_trip_reproduces_outputs(tmp_path):
+    mods = _modules()
+    path = ck.save_checkpoint(tmp_path / "a.pt", "actor", mods, {"note": "x", "hist": [0.5, float("nan")]})
+    loaded = ck.load_checkpoint(path, ("actor",))
+    assert loaded.kind == "actor" and loaded.meta["note"] == "x"
+    enc = loaded.modules["encoder"]
+    assert enc.config == TINY and float(enc.normalizer.tactile_scale) == pytest.approx(2e-3)
+    x = _x()
+    with torch.no_grad():
+        expected = mods["actor"].mean(mods["encoder"].eval().encode(*x))
+        torch.testing.assert_close(loaded.modules["actor"].mean(enc.encode(*x)), expected)
+    assert expected.shape == (2, 4)
+
+
+def test_wrong_version_kind_architecture_and_garbage(tmp_path):
+    path = ck.save_checkpoint(tmp_path / "a.pt", "actor", _modules(), {})
+    blob = torch.load(path, weights_only=True)
+    torch.save(dict(blob, format_version=ck.FORMAT_VERSION + 1), tmp_path / "v.pt")
+    with pytest.raises(CheckpointError, match="version"):
+        ck.load_checkpoint(tmp_path / "v.pt")
+    with pytest.raises(CheckpointError, match="kind"):
+        ck.load_checkpoint(path, ("diffusion",))
+    torch.save(dict(blob, signature="0" * 16), tmp_path / "s.pt")
+    with pytest.raises(CheckpointError, match="architecture"):
+        ck.load_checkpoint(tmp_path / "s.pt")
+    cfgs = dict(blob["configs"], encoder=dict(blob["configs"]["encoder"], d_model=16))
+    torch.save(dict(blob, configs=cfgs), tmp_path / "c.pt")
+    with pytest.raises(CheckpointError, match="architecture"):
+        ck.load_checkpoint(tmp_path / "c.pt")
+    (tmp_path / "g.pt").write_bytes(b"not a checkpoint")
+    with pytest.raises(CheckpointError, match="readable"):
+        ck.load_checkpoint(tmp_path / "g.pt")
+    with pytest.raises(CheckpointError, match="no such"):
+        ck.load_checkpoint(tmp_path / "missing.pt")
+    with pytest.raises(CheckpointError):
+        ck.save_checkpoint(tmp_path / "x.pt", "diffusion", _modules(), {})

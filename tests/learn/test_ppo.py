@@ -1,0 +1,96 @@
+import numpy as np
+import pytest
+import torch
+
+from grasptune_sdk.learn.actor import ActorConfig, ActorCritic
+from grasptune_sdk.learn.checkpoint import load_checkpoint, save_checkpoint
+from grasptune_sdk.learn.encoder import ContactSemanticEncoder
+from grasptune_sdk.learn.inputs import observation_tensors
+from grasptune_sdk.learn.latency import synthetic_observation
+from grasptune_sdk.learn.ppo import PPOConfig, PPOTrainer, gae
+from grasptune_sdk.learn.reward import RewardInfo, RewardWeights, step_reward
+
+from .conftest import TINY
+
+TARGET = np.array([0.6, -0.6, 0.6, -0.6], dtype=np.float32)
+
+
+class FakeEnv:
+    """Episodes of 8 steps; reward -||a - TARGET||^2 (float) or a RewardInfo; one failed reset per episode."""
+
+    def __init__(self, info=False):
+        self.obs = [synthetic_observation(i) for i in range(4)]
+        self.info, self.t, self.resets = info, 0, 0
+
+    def reset(self):
+        self.resets += 1
+        if self.resets % 2:  # every other reset "fails" (no admitted proposal)
+            return None
+        self.t = 0
+        return self.obs[0]
+
+    def step(self, action):
+        assert action.shape == (4,) and np.all(np.abs(action) <= 1)
+        self.t += 1
+        done = self.t >= 8
+        r = -float(np.sum((action - TARGET) ** 2))
+        info = RewardInfo(100.0, 80.0, terminal=done, stable_hold=done) if self.info else r
+        return (None if done else self.obs[self.t % 4]), info, done
+
+
+@pytest.fixture()
+def fresh_ckpt(tmp_path):
+    enc = ContactSemanticEncoder(TINY)
+    return save_checkpoint(tmp_path / "warm.pt", "actor",
+                           {"encoder": enc, "actor": ActorCritic(ActorConfig(z_dim=TINY.z_dim, hidden=64))}, {})
+
+
+def test_gae_by_hand():
+    r, v, d = np.array([1.0, 0.0, 2.0]), np.array([0.5, 0.2, 1.0]), np.array([0, 1, 0])
+    adv, ret = gae(r, v, d, last_value=3.0, gamma=0.9, lam=0.5)
+    a2 = 2.0 + 0.9 * 3.0 - 1.0
+    a1 = 0.0 - 0.2  # terminal: no bootstrap, no carry
+    a0 = 1.0 + 0.9 * 0.2 - 0.5 + 0.9 * 0.5 * a1
+    np.testing.assert_allclose(adv, [a0, a1, a2])
+    np.testing.assert_allclose(ret, adv + v)
+
+
+def test_reward_terms():
+    w = RewardWeights()
+    mid = step_reward(RewardInfo(120.0, 30.0, soft_ready=True), np.array([1.0, 0, 0, 0]), w)
+    assert mid.bilateral == pytest.approx(0.5) and mid.ready == 0.5 and mid.imbalance == pytest.approx(0.6)
+    assert mid.hold == mid.post == mid.drop == mid.timeout == 0 and mid.action == 1.0
+    assert mid.total == pytest.approx(w.bilateral * 0.5 + w.ready * 0.5 - w.imbalance * 0.6 - w.action)
+    end = step_reward(RewardInfo(0.0, 0.0, terminal=True, stable_hold=True, post_area_left_px=120,
+                                 post_area_right_px=120), np.zeros(4), w)
+    assert end.hold == 1 and end.post == pytest.approx(1.0) and end.total == pytest.approx(w.hold + w.post)
+    drop = step_reward(RewardInfo(50.0, 0.0, terminal=True, dropped=True, timeout=True), np.zeros(4), w)
+    assert drop.bilateral == 0 and drop.total == pytest.approx(-w.drop - w.timeout - w.imbalance)
+    assert step_reward(RewardInfo(0.0, 0.0, stable_hold=True), np.zeros(4), w).total == 0.0  # not terminal
+
+
+def test_ppo_moves_the_mean_toward_the_rewarded_action(fresh_ckpt, tmp_path):
+    torch.manual_seed(0)
+    cfg = PPOConfig(total_steps=1024, n_steps=256, update_epochs=4, actor_lr=3e-3, critic_warmup_iters=1,
+                    target_kl=None)
+    trainer = PPOTrainer(fresh_ckpt, FakeEnv, cfg)
+    z = trainer._z(synthetic_observation(0))
+    before = float(np.linalg.norm(trainer.actor.mean(z).detach().numpy()[0] - TARGET))
+    result = trainer.train(tmp_path, show_progress=False)
+    loaded = load_checkpoint(result.checkpoint, ("actor",))
+    with torch.no_grad():
+        z = loaded.modules["encoder"].encode(*observation_tensors(synthetic_observation(0)))
+        after = float(np.linalg.norm(loaded.modules["actor"].mean(z).numpy()[0] - TARGET))
+    assert after < 0.7 * before, (before, after)
+    assert len(result.iterations) == 4 and result.iterations[-1]["steps"] == 1024
+    assert len(result.episode_returns) == 1024 // 8
+    assert np.mean(result.episode_returns[-20:]) > np.mean(result.episode_returns[:20])
+    assert result.curves_png.exists() and loaded.meta["stage"] == "3-ppo"
+
+
+def test_ppo_with_reward_info(fresh_ckpt, tmp_path):
+    trainer = PPOTrainer(fresh_ckpt, lambda: FakeEnv(info=True), PPOConfig(total_steps=64, n_steps=32))
+    result = trainer.train(tmp_path, show_progress=False)
+    assert all(result.episode_success) and len(result.episode_success) == 8
+    w = RewardWeights()
+    assert result.episode_returns[0] > w.hold  # the hold bonus was paid once per episode
