@@ -102,7 +102,7 @@ def collect_class(config_json: dict, category: str, out_dir: str) -> ClassReport
 
     cfg = CollectConfig(**{**config_json, "classes": tuple(config_json["classes"]),
                            "tactile_shape": tuple(config_json["tactile_shape"])})
-    writer = EpisodeWriter(out_dir, cfg.to_json())
+    writer = EpisodeWriter(out_dir, cfg.to_json(), clean_stale=False)  # the parent cleaned up
     log_path = Path(out_dir) / "attempts" / f"{category}.jsonl"
     log_path.parent.mkdir(parents=True, exist_ok=True)
     tried = [json.loads(l) for l in log_path.read_text().splitlines() if l.strip()] if log_path.exists() else []
@@ -136,7 +136,10 @@ def collect_class(config_json: dict, category: str, out_dir: str) -> ClassReport
 
 def collect(config: CollectConfig, out_dir: str | os.PathLike[str], workers: int = 1, on_class=None) -> list[ClassReport]:
     """Collect every class (whole classes per worker); ``on_class(report)`` after each class."""
+    from .learn.dataset import EpisodeWriter
+
     out_dir = str(out_dir)
+    EpisodeWriter(out_dir, config.to_json())  # checks the manifest and removes half-written episodes once
     reports = []
     if workers <= 1:
         for cat in config.classes:

@@ -16,17 +16,30 @@ from .observation import Observation
 from .refiner import Refiner
 
 
+class _ExternalActions:
+    """Stands in for a policy: actions come from the trainer through ``Refiner.step(action)``."""
+
+    name = "external"
+    refines = True
+
+    def reset(self, proposal) -> None:
+        pass
+
+    def act(self, obs):
+        raise RuntimeError("RefineEnv actions must be passed to step(action)")
+
+
 class RefineEnv:
     """Episodes on a :class:`~grasptune_sdk.sim.SimWorld` for the Stage III PPO trainer."""
 
-    def __init__(self, world, policy_stub, classes: tuple[str, ...], seed: int = 0, noise_mm_max: float = 12.0,
+    def __init__(self, world, classes: tuple[str, ...], seed: int = 0, noise_mm_max: float = 12.0,
                  noise_deg_max: float = 10.0, grip_force_n: float = 10.0) -> None:
         self.world = world
         self.classes = tuple(classes)
         self.seed = seed
         self.noise = (noise_mm_max, noise_deg_max)
         self.grip_force_n = grip_force_n
-        self._policy = policy_stub  # only its refines flag and reset() are used: actions come from PPO
+        self._policy = _ExternalActions()
         self._episode = 0
         self.refiner: Refiner | None = None
 

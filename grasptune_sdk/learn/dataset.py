@@ -87,7 +87,8 @@ class EpisodeWriter:
     collection config or target config raises :class:`ResultsDirError` rather than mixing data sets.
     """
 
-    def __init__(self, path: str | os.PathLike[str], manifest: dict, targets: TargetConfig | None = None) -> None:
+    def __init__(self, path: str | os.PathLike[str], manifest: dict, targets: TargetConfig | None = None,
+                 clean_stale: bool = True) -> None:
         self.path = Path(path)
         self.targets = targets or TargetConfig()
         self._episodes = self.path / "episodes"
@@ -105,8 +106,9 @@ class EpisodeWriter:
                                       "use a new folder or the same config")
         else:
             man_path.write_text(json.dumps(record, indent=2, sort_keys=True))
-        for stale in self._episodes.glob("*.tmp"):  # half-written episodes of a killed run
-            stale.unlink()
+        if clean_stale:  # half-written episodes of a killed run (concurrent writers pass False)
+            for stale in self._episodes.glob("*.tmp"):
+                stale.unlink()
 
     def completed_ids(self) -> set[str]:
         """Ids of episodes fully written to the store."""

@@ -36,6 +36,11 @@ HOW_TO_TRAIN = (
 class _ActorMean(nn.Module):
     """encoder + actor mean as one module (one trace, one call)."""
 
+    @classmethod
+    def from_eval_config(cls, config) -> "GraspTunePolicy":
+        """Built by ``grasptune eval``: its ``--checkpoint`` (or the shipped default)."""
+        return cls(getattr(config, "checkpoint", None))
+
     def __init__(self, encoder: nn.Module, actor: nn.Module) -> None:
         super().__init__()
         self.encoder, self.actor = encoder, actor

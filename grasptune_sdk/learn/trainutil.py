@@ -32,8 +32,7 @@ class Budget:
 
 PRESETS = {
     "smoke": Budget(1, 1, 1, 256, max_batches=4, batch_size=64),
-    # the paper's budget except 20 Stage I epochs: ~15 min instead of ~40 on one core here (docs/model_card.md)
-    "default": Budget(20, 50, 10, 20_000),
+    "default": Budget(50, 50, 10, 20_000),  # the paper's budgets (our demonstration set is ~7x smaller)
     "paper": Budget(50, 50, 10, 20_000),  # the paper's Experimental Protocol
 }
 

@@ -1,0 +1,125 @@
+"""``grasptune train``: the three stages (and, for ``--stage all``, the demonstrations) from one command."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import time
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from grasptune_sdk.errors import InvalidInputError
+
+from .output import user_errors
+
+COLLECT_PER_CLASS = {"smoke": 2, "default": 20, "paper": 20}
+
+
+def _parse_stage(stage: str) -> list[str]:
+    valid = {"1": ["1"], "2": ["2"], "3": ["3"], "all": ["collect", "1", "2", "3"]}
+    if stage not in valid:
+        raise InvalidInputError("stage", stage, "1, 2, 3 or all")
+    return valid[stage]
+
+
+def train(
+    stage: str = typer.Option("all", help="1, 2, 3 (warm start + PPO) or all (collect if needed, then 1-3)."),
+    data: Path = typer.Option(..., help="Demonstration store (collected here by --stage all when empty)."),
+    out: Path = typer.Option(..., help="Output folder for checkpoints, loss curves and the training report."),
+    exclude_classes: str = typer.Option("", help="Comma-separated classes left out of every stage."),
+    ablation: Optional[str] = typer.Option(None, help="An ablation variant (see docs/model_card.md)."),
+    seed: int = typer.Option(0, help="Training seed."),
+    preset: str = typer.Option("default", help="smoke | default | paper (default = the paper's budgets)."),
+    workers: int = typer.Option(2, help="Worker processes for demonstration collection."),
+    tactile_res: str = typer.Option("200x350", help="Simulated tactile resolution for collection and PPO."),
+    install: bool = typer.Option(False, help="Copy the final policy to the package's shipped default."),
+) -> None:
+    """Train GraspTune: Stage I encoder, Stage II diffusion, Stage III distillation and PPO in closed loop."""
+    from grasptune_sdk.bench.categories import available_categories
+    from grasptune_sdk.learn.ablations import ABLATIONS
+    from grasptune_sdk.learn.trainutil import PRESETS
+
+    with user_errors():
+        stages = _parse_stage(stage)
+        if preset not in PRESETS:
+            raise InvalidInputError("preset", preset, " | ".join(PRESETS))
+        if ablation is not None and ablation not in ABLATIONS:
+            raise InvalidInputError("ablation", ablation, ", ".join(ABLATIONS))
+        excluded = tuple(c.strip() for c in exclude_classes.split(",") if c.strip())
+        cats = available_categories(None)
+        unknown = [c for c in excluded if c not in cats]
+        if unknown:
+            raise InvalidInputError("exclude-classes", ",".join(unknown), "categories from: " + ", ".join(cats))
+        out.mkdir(parents=True, exist_ok=True)
+        timings: dict[str, float] = {}
+        for s in stages:
+            t0 = time.time()
+            if s == "collect":
+                _collect(data, preset, seed, workers, tactile_res)
+            elif s in ("1", "2"):
+                _offline(int(s), data, out, preset, seed, ablation, excluded)
+            else:
+                _stage3(data, out, preset, seed, ablation, excluded, tactile_res)
+            timings[s] = time.time() - t0
+            typer.echo(f"stage {s}: {timings[s]:.0f} s", err=True)
+        report = {"stages": stages, "wall_s": timings, "preset": preset, "seed": seed, "ablation": ablation,
+                  "exclude_classes": list(excluded), "data": str(data)}
+        (out / "train_report.json").write_text(json.dumps(report, indent=2))
+        final = out / "policy.pt"
+        if install and final.exists():
+            from grasptune_sdk.learn.policy import DEFAULT_CHECKPOINT
+
+            Path(DEFAULT_CHECKPOINT).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy(final, DEFAULT_CHECKPOINT)
+            typer.echo(f"installed {final} as the shipped default {DEFAULT_CHECKPOINT}", err=True)
+    typer.echo(f"done: {out} ({', '.join(f'{k} {v:.0f}s' for k, v in timings.items())})")
+
+
+def _collect(data: Path, preset: str, seed: int, workers: int, tactile_res: str) -> None:
+    from grasptune_sdk.bench.categories import available_categories
+    from grasptune_sdk.collect import CollectConfig, collect
+
+    from .eval_cmd import _shape
+
+    cfg = CollectConfig(classes=tuple(available_categories(None)), per_class=COLLECT_PER_CLASS[preset], seed=seed,
+                        tactile_shape=_shape(tactile_res))
+    reports = collect(cfg, data, workers=workers)
+    typer.echo(f"demonstrations: {sum(r.kept for r in reports)} trajectories, "
+               f"{sum(r.records for r in reports)} records", err=True)
+
+
+def _offline(stage: int, data: Path, out: Path, preset: str, seed: int, ablation, excluded) -> None:
+    from grasptune_sdk.learn.train import train_stage
+
+    train_stage(stage, data, out, preset=preset, seed=seed, ablation=ablation, exclude_classes=excluded)
+
+
+def _stage3(data: Path, out: Path, preset: str, seed: int, ablation, excluded, tactile_res: str) -> None:
+    from grasptune_sdk.bench.categories import available_categories
+    from grasptune_sdk.learn.ablations import get_ablation
+    from grasptune_sdk.learn.ppo import PPOConfig, PPOTrainer
+    from grasptune_sdk.learn.train import train_stage
+    from grasptune_sdk.learn.trainutil import get_budget
+    from grasptune_sdk.refine_env import RefineEnv
+    from grasptune_sdk.sim import SimWorld
+
+    from .eval_cmd import _shape
+
+    res = train_stage(3, data, out, preset=preset, seed=seed, ablation=ablation, exclude_classes=excluded)
+    warm = Path(res.checkpoint)
+    budget = get_budget(preset)
+    ab = get_ablation(ablation)
+    if not ab.adapt or budget.ppo_steps <= 0:
+        shutil.copy(warm, out / "policy.pt")
+        return
+    classes = tuple(c for c in available_categories(None) if c not in excluded)
+    world = SimWorld(tactile_shape=_shape(tactile_res))
+    n_steps = min(2048, budget.ppo_steps)
+    cfg = PPOConfig(total_steps=budget.ppo_steps, n_steps=n_steps, seed=seed)
+    try:
+        result = PPOTrainer(warm, lambda: RefineEnv(world, classes, seed=seed), cfg).train(out)
+    finally:
+        world.close()
+    shutil.copy(result.checkpoint, out / "policy.pt")
