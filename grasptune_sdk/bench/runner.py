@@ -56,8 +56,10 @@ class _Worker:
                 admitted = admitted or p
             else:
                 reasons.append(verdict.reason)
+        obj = np.asarray(scene.object_pose_base)[:3, 3]
         info = {
             "n_proposals": len(proposals), "n_admitted": n_admitted,
+            "top_to_object_m": float(np.linalg.norm(admitted.pose[:3, 3] - obj)) if admitted is not None else None,
             "occlusion_achieved": float(getattr(scene, "occlusion_achieved", float("nan"))),
             "screen_reason": reasons[0] if (reasons and admitted is None) else "",
         }

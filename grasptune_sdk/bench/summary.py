@@ -44,7 +44,10 @@ def _proposals(rows: list[dict]) -> dict[str, Any]:
     for r in rows:
         seen.setdefault((r["generator"], r["category"], r["occlusion"], r["seed"]), r)
     trials = list(seen.values())
+    dists = sorted(r["top_to_object_m"] for r in trials if r.get("top_to_object_m") is not None)
     return {
+        "top_within_3cm": sum(1 for d in dists if d <= 0.03),
+        "top_to_object_median_m": dists[len(dists) // 2] if dists else None,
         "trials": len(trials),
         "produced": sum(int(r.get("n_proposals", 0)) for r in trials),
         "admitted_total": sum(int(r.get("n_admitted", 0)) for r in trials),
@@ -74,5 +77,6 @@ def format_table(summary: dict[str, Any]) -> str:
         lines.append(f"{name:<24}{d['diff'] * 100:>+7.1f} pts   95% CI [{lo * 100:+.1f}, {hi * 100:+.1f}]")
     p = summary["proposals"]
     lines.append(f"trials {p['trials']}, with an admitted proposal {p['trials_with_admitted']}, "
-                 f"proposals produced {p['produced']}, admitted {p['admitted_total']}, errors {p['errors']}")
+                 f"proposals produced {p['produced']}, admitted {p['admitted_total']}, top admitted within 3 cm of the object "
+                 f"{p['top_within_3cm']}, errors {p['errors']}")
     return "\n".join(lines)
