@@ -35,6 +35,8 @@ def model_file(relative: str, explicit: str | os.PathLike[str] | None = None) ->
     """A file inside the models folder, or ``explicit`` when that is itself a file."""
     if explicit and Path(explicit).is_file():
         return Path(explicit)
+    if explicit and not Path(explicit).is_dir():
+        raise InvalidInputError("weights", str(explicit), "an existing checkpoint file or models folder")
     path = models_dir(explicit) / relative
     if not path.is_file():
         raise InvalidInputError("weights", str(path), "an existing checkpoint file")

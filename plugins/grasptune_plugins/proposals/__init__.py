@@ -13,6 +13,7 @@ from grasptune_sdk import hookimpl
 ADAPTER_MODULES = (
     "grasptune_plugins.proposals.antipodal",
     "grasptune_plugins.proposals.vgn",
+    "grasptune_plugins.proposals.contact_graspnet",
     "grasptune_plugins.proposals.graspnet",
     "grasptune_plugins.proposals.anygrasp",
 )
