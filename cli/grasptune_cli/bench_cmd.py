@@ -1,0 +1,33 @@
+"""``grasptune bench``: in-process measurements that print figures (latency of one policy step)."""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import typer
+
+from .output import emit_json, json_stdout, user_errors
+
+bench_app = typer.Typer(help="Measure: policy-step latency.", no_args_is_help=True)
+
+
+@bench_app.command("latency")
+def latency(
+    checkpoint: Optional[str] = typer.Option(None, help="Policy checkpoint (default: the shipped policy)."),
+    n: int = typer.Option(1000, "-n", help="Timed policy steps after the warm-up (>= 100)."),
+    warmup: int = typer.Option(100, help="Untimed steps first."),
+    jit: bool = typer.Option(False, help="Use the TorchScript path."),
+    json_out: bool = typer.Option(False, "--json", help='One line: {"p50_ms", "p99_ms", "n"}.'),
+) -> None:
+    """One policy step (encoder + actor, one sample, CPU, one thread) through GraspTunePolicy.act."""
+    with user_errors(), json_stdout(json_out):
+        from grasptune_sdk.learn.latency import measure_latency
+        from grasptune_sdk.learn.policy import GraspTunePolicy
+
+        policy = GraspTunePolicy(checkpoint, num_threads=1, jit=jit)
+        res = measure_latency(policy, n=n, warmup=warmup)
+    if json_out:
+        emit_json({"p50_ms": res.p50_ms, "p99_ms": res.p99_ms, "n": res.n})
+    else:
+        typer.echo(f"policy step over {res.n} calls, {res.threads} thread: p50 {res.p50_ms:.2f} ms, "
+                   f"p99 {res.p99_ms:.2f} ms, max {res.max_ms:.2f} ms")
