@@ -56,10 +56,10 @@ class _Worker:
                 admitted = admitted or p
             else:
                 reasons.append(verdict.reason)
-        obj = np.asarray(scene.object_pose_base)[:3, 3]
+        surface = self.world.object_points_base()
         info = {
             "n_proposals": len(proposals), "n_admitted": n_admitted,
-            "top_to_object_m": float(np.linalg.norm(admitted.pose[:3, 3] - obj)) if admitted is not None else None,
+            "top_to_object_m": _box_distance(admitted.pose[:3, 3], surface) if admitted is not None else None,
             "occlusion_achieved": float(getattr(scene, "occlusion_achieved", float("nan"))),
             "screen_reason": reasons[0] if (reasons and admitted is None) else "",
         }
@@ -72,6 +72,12 @@ class _Worker:
         refiner = Refiner(self.world.arm, self.world.tactile, self.policies[controller], self.world.camera,
                           grip_force_n=self.config.grip_force_n, judge=self.world.judge_hold)
         return refiner.execute(proposal)
+
+
+def _box_distance(point_m: np.ndarray, surface_m: np.ndarray) -> float:
+    """Distance from a point to the object's axis-aligned bounding box (0 inside), metres."""
+    lo, hi = surface_m.min(axis=0), surface_m.max(axis=0)
+    return float(np.linalg.norm(np.maximum(np.maximum(lo - point_m, 0.0), point_m - hi)))
 
 
 def _init_worker(config_json: dict) -> None:

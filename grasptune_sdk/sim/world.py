@@ -229,6 +229,13 @@ class SimWorld:
         depth = render_views(entry.model, entry.data, entry.ids, self.renderer(width, height), poses, focal_px)
         return ProposalViews(depth, intrinsics(width, height, focal_px), poses, self.workspace_origin())
 
+    def object_points_base(self) -> np.ndarray:
+        """Surface samples (N, 3) of the object's collision geometry at its current pose, base frame (sim truth)."""
+        entry = self._require()
+        mujoco.mj_kinematics(entry.model, entry.data)
+        T_obj = object_pose(entry.data, entry.ids.object_qpos)
+        return entry.points_body @ T_obj[:3, :3].T + T_obj[:3, 3]
+
     def oracle_proposal(self, noise_mm: float = 0.0, noise_deg: float = 0.0,
                         rng: np.random.Generator | None = None) -> GraspProposal:
         """Antipodal grasp from the true object pose and geometry (:mod:`.oracle`), optionally perturbed.
