@@ -6,6 +6,7 @@ approach, refinement ticks, 0.5 s final closure, a 10 cm lift over 1 s and a 3 s
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 
@@ -30,6 +31,8 @@ def default_judge(arm, min_width_m: float = 0.002) -> tuple[bool, str]:
     state = arm.state()
     if state.fault:
         return False, f"arm fault at end of hold: {state.fault}"
+    if not math.isfinite(state.finger_width_m):
+        return False, "no finger width reported: the operator must confirm the outcome"
     if state.finger_width_m <= min_width_m:
         return False, f"fingers closed on nothing (opening {state.finger_width_m * 1e3:.1f} mm)"
     return True, "held"

@@ -130,7 +130,7 @@ class Refiner:
         pre = proposal.pose @ translation(0.0, 0.0, -self.timing.pregrasp_back_m)
         self.arm.command_fingers(self._opening_cmd_m, self.grip_force_n)
         self.envelope.move_free(pre)
-        n = self._ticks(self.timing.approach_s)
+        n = self._paced_ticks(self.timing.approach_s, self.timing.pregrasp_back_m)
         for k in range(1, n + 1):
             self.envelope.scripted(proposal.pose @ translation(0.0, 0.0, -self.timing.pregrasp_back_m * (1 - k / n)))
             self._sync_checked()
@@ -223,7 +223,7 @@ class Refiner:
 
     def _lift(self) -> None:
         start = self.arm.state().tcp_pose_base.copy()
-        n = self._ticks(self.timing.lift_s)
+        n = self._paced_ticks(self.timing.lift_s, self.timing.lift_m)
         for k in range(1, n + 1):
             target = start.copy()
             target[2, 3] += self.timing.lift_m * k / n  # base-frame +z
@@ -237,6 +237,15 @@ class Refiner:
     # ------------------------------------------------------------------ helpers
     def _ticks(self, seconds: float) -> int:
         return max(1, int(round(seconds / self.arm.control_period_s)))
+
+    def _paced_ticks(self, seconds: float, distance_m: float) -> int:
+        """Ticks for a scripted motion: the nominal duration, stretched to the arm's speed limit if it has one
+        (the UR5e moves at 0.012 m/s, so its 10 cm lift takes ~8 s instead of 1 s)."""
+        speed = getattr(self.arm, "scripted_speed_m_s", None)
+        n = self._ticks(seconds)
+        if speed:
+            n = max(n, int(np.ceil(distance_m / speed / self.arm.control_period_s)))
+        return n
 
     def _sync_checked(self) -> None:
         self.arm.sync()

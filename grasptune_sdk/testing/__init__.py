@@ -1,8 +1,10 @@
 """Loopback test doubles that speak the real device protocols, shipped so plugins can be tested offline.
 
-* :mod:`.rtde_server` -- a UR controller (RTDE 30004, dashboard 29999, script 30003) for ur_rtde.
+* :mod:`.rtde_server` -- :class:`~.rtde_server.FakeURController`, a UR controller (RTDE 30004, dashboard
+  29999, script 30003) in a child process, for the real ur_rtde client; built from :mod:`.rtde_wire`,
+  :mod:`.fake_ur_robot`, :mod:`.dashboard` and :mod:`.ur_services`.
 * :mod:`.robotiq_server` -- the Robotiq 2F-85 URCap ASCII socket (63352).
-* :mod:`.modbus_pty` -- a Modbus-RTU slave on a pseudo-terminal (Jodell grippers).
+* :mod:`.modbus_pty` -- a Modbus-RTU slave on a pseudo-terminal, and a Jodell gripper model.
 * :mod:`.fake_xensesdk` -- a stand-in for ``xensesdk`` 2.0.1, installed into ``sys.modules``.
 * :mod:`.fake_pyrealsense2` -- a stand-in for ``pyrealsense2``, installed into ``sys.modules``.
 

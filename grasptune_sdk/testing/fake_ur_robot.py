@@ -11,11 +11,13 @@ so no simulation thread runs. Every command that arrives is recorded with its va
 from __future__ import annotations
 
 import math
+import os
 import threading
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.spatial.transform import Rotation, Slerp  # imported up front: a lazy import stalls the stream
 
 from .rtde_wire import TYPE_FORMATS, variable_type
 
@@ -29,8 +31,8 @@ COMMAND_NAMES = {
     24: "servoL", 29: "setTcp", 31: "triggerProtectiveStop", 33: "stopL", 34: "stopJ", 35: "setWatchdog",
     39: "poseTrans", 255: "stopScript",
 }
-# ur_rtde returns at once for these and the script never answers "done" (register stays READY)
-REALTIME_COMMANDS = frozenset({9, 10, 11, 24})
+# the script's main loop processes these and signals READY, never DONE; ur_rtde returns at once
+REALTIME_COMMANDS = frozenset({6, 9, 10, 11, 24, 25, 26, 27, 38, 58, 66, 67, 68, 69, 70, 71})
 
 
 @dataclass(frozen=True)
@@ -61,8 +63,6 @@ def _default_value(name: str) -> object:
 
 def _interpolate(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
     """UR pose ``[x, y, z, rx, ry, rz]`` a fraction ``s`` of the way from a to b (slerp on rotation)."""
-    from scipy.spatial.transform import Rotation, Slerp
-
     rots = Rotation.from_rotvec(np.stack([a[3:], b[3:]]))
     rot = Slerp([0.0, 1.0], rots)([s])[0]
     return np.concatenate([a[:3] + s * (b[:3] - a[:3]), rot.as_rotvec()])
@@ -87,10 +87,14 @@ class FakeURRobot:
         }
         self._inputs: dict[str, object] = {}
         self._motion: _Motion | None = None
-        self._async_toggle = -1
+        self._async_writes = 0
+        self._async_op_id = 0
+        self._blocking_move = False
+        self._executing = False
         self._watchdog_hz: float | None = None
         self._last_input_s = time.monotonic()
         self.commands: list[CommandRecord] = []
+        self.trace_inputs = bool(os.environ.get("GRASPTUNE_FAKE_UR_TRACE"))
         self.events: list[str] = []
         self.scripts: list[str] = []
 
@@ -99,7 +103,7 @@ class FakeURRobot:
         return time.monotonic() - self._t0
 
     def snapshot(self, names: tuple[str, ...]) -> dict[str, object]:
-        """Current values of ``names`` after advancing motion and the watchdog to now."""
+        """Current values of ``names`` after advancing motion to now."""
         with self._lock:
             self._advance()
             ts = self.now_s() if self._frozen_timestamp is None else self._frozen_timestamp
@@ -111,22 +115,40 @@ class FakeURRobot:
             self._advance()
             return self._values.get(name, _default_value(name))
 
-    def set(self, **values: object) -> None:
-        """Overwrite output variables, e.g. ``set(robot_mode=5)`` or ``set(speed_scaling=0.0)``."""
+    def set(self, **values: object) -> float:
+        """Overwrite output variables, e.g. ``set(robot_mode=5)`` or ``set(speed_scaling=0.0)``; returns the time.
+
+        ``runtime_state=1`` also stops the emulated control script, as a pendant stop would."""
         with self._lock:
+            if values.get("runtime_state") == RUNTIME_STOPPED:
+                self._stop_program()
             self._values.update(values)
+            return self.now_s()
 
     def _advance(self) -> None:
-        now = time.monotonic()
         m = self._motion
         if m is not None:
-            s = 1.0 if m.duration_s <= 0 else min(1.0, (now - m.start_s) / m.duration_s)
+            s = 1.0 if m.duration_s <= 0 else min(1.0, (time.monotonic() - m.start_s) / m.duration_s)
             self._set_pose(_interpolate(m.start_pose, m.target_pose, s))
             if s >= 1.0:
                 self._finish_motion()
-        if self._watchdog_hz and self.program_running and now - self._last_input_s > 1.0 / self._watchdog_hz:
-            self.events.append("watchdog expired")
-            self._stop_program()
+
+    @property
+    def watchdog_period_s(self) -> float | None:
+        """1 / the frequency set with setWatchdog, while the script runs; None when unarmed."""
+        hz = self._watchdog_hz
+        return 1.0 / hz if hz and self.program_running else None
+
+    def input_silence(self) -> None:
+        """The session owning ``input_int_register_0`` saw no bytes for a watchdog period.
+
+        Called from the socket reader after a select() timeout, so a starved fake process never
+        fires the watchdog falsely: queued packets make select() return first."""
+        with self._lock:
+            period = self.watchdog_period_s
+            if period is not None and time.monotonic() - self._last_input_s > period:
+                self.events.append(f"watchdog expired at {self.now_s():.3f} s")
+                self._stop_program()
 
     def _set_pose(self, pose: np.ndarray) -> None:
         self._values["actual_TCP_pose"] = [float(v) for v in pose]
@@ -134,23 +156,50 @@ class FakeURRobot:
 
     def _finish_motion(self) -> None:
         self._motion = None
-        self._async_toggle = -2 if self._async_toggle == -1 else -1
-        self._values["output_int_register_2"] = self._async_toggle
-        if self._values.get("output_int_register_0") == 0 and self.program_running:
+        self._write_async_progress(-1)
+        if self._blocking_move and self.program_running:
             self._values["output_int_register_0"] = DONE  # a blocking moveL has arrived
+        self._blocking_move = False
+
+    def _write_async_progress(self, value: int) -> None:
+        """output_int_register_2 as the script encodes it: op id bits 24-30, write count 16-23,
+        bit 15 set while an async operation runs with its progress in bits 0-14."""
+        self._async_writes = (self._async_writes + 1) % 128
+        if value == 0:
+            self._async_op_id = (self._async_op_id + 1) % 128
+        reg = self._async_writes * 65536 + self._async_op_id * 16777216
+        if value >= 0:
+            reg += min(value, 32767) + 32768
+        self._values["output_int_register_2"] = reg
 
     # ---------------------------------------------------------------- faults and program state
     @property
     def program_running(self) -> bool:
         return self._values["runtime_state"] == RUNNING_PLAYING
 
-    def freeze_timestamp(self, frozen: bool = True) -> None:
-        """Stale-data fault: data keeps streaming but ``timestamp`` stops advancing."""
+    def freeze_timestamp(self, frozen: bool = True) -> float:
+        """Stale-data fault: data keeps streaming but ``timestamp`` stops advancing. Returns the fake's time."""
         with self._lock:
             self._frozen_timestamp = self.now_s() if frozen else None
+            return self.now_s()
 
-    def protective_stop(self, stop_program: bool = True) -> None:
-        """Protective stop: safety mode 3, status bit 2, motion halts; the control script stops too."""
+    def reset_faults(self) -> None:
+        """Back to a healthy, running robot (modes, safety, speed scaling, live timestamp); the script
+        state is left as it is."""
+        with self._lock:
+            self._frozen_timestamp = None
+            self._values.update(robot_mode=7, safety_mode=1, safety_status_bits=1, speed_scaling=1.0,
+                                target_speed_fraction=1.0)
+
+    def clear_records(self) -> None:
+        """Forget recorded commands and events (tests sharing one controller)."""
+        with self._lock:
+            self.commands.clear()
+            self.events.clear()
+
+    def protective_stop(self, stop_program: bool = True) -> float:
+        """Protective stop: safety mode 3, status bit 2, motion halts; the control script stops too
+        (``stop_program=False`` keeps it running, to see which commands still arrive). Returns the fake's time."""
         with self._lock:
             self._advance()
             self._motion = None
@@ -159,6 +208,7 @@ class FakeURRobot:
             self.events.append("protective stop")
             if stop_program:
                 self._stop_program()
+            return self.now_s()
 
     def script_received(self, script: str) -> None:
         """A complete control script arrived on port 30003: the program starts and reports ready."""
@@ -168,6 +218,7 @@ class FakeURRobot:
             self._values["robot_status_bits"] = 0b11
             self._values["output_int_register_0"] = READY
             self._watchdog_hz = None
+            self._executing = False  # a fresh program has no command in progress
             self._last_input_s = time.monotonic()
 
     def _stop_program(self) -> None:
@@ -175,6 +226,7 @@ class FakeURRobot:
         self._values["robot_status_bits"] = 0b1
         self._values["output_int_register_0"] = 0
         self._motion = None
+        self._blocking_move = False
         self._watchdog_hz = None
 
     # ---------------------------------------------------------------- inputs from clients
@@ -183,14 +235,21 @@ class FakeURRobot:
         with self._lock:
             self._advance()
             self._inputs.update(values)
-            self._last_input_s = time.monotonic()
             if "input_int_register_0" not in values or not self.program_running:
                 return
+            self._last_input_s = time.monotonic()  # what rtde_set_watchdog("input_int_register_0") watches
             cmd = int(values["input_int_register_0"])  # type: ignore[arg-type]
+            if self.trace_inputs:
+                self.events.append(f"in {self.now_s():.4f} cmd {cmd} out0 {self._values['output_int_register_0']}")
             if cmd == 0:
-                if self._values["output_int_register_0"] == DONE:
+                self._executing = False
+                if not self._blocking_move:
                     self._values["output_int_register_0"] = READY
                 return
+            if cmd not in REALTIME_COMMANDS:
+                if self._executing:  # the script runs a regular command once until cleared
+                    return
+                self._executing = True
             self._record(cmd, values)
             self._execute(cmd, values)
 
@@ -206,12 +265,13 @@ class FakeURRobot:
     def _execute(self, cmd: int, values: dict[str, object]) -> None:
         d = [float(values.get(f"input_double_register_{i}", 0.0)) for i in range(8)]  # type: ignore[arg-type]
         if cmd == 3:  # moveL: pose, speed, acceleration; int1 = async
+            self._kill_async_move()
             self._start_motion(np.array(d[:6]), speed_m_s=d[6])
             if int(values.get("input_int_register_1", 0)):  # type: ignore[call-overload]
-                self._values["output_int_register_2"] = 0
+                self._write_async_progress(0)
                 self._values["output_int_register_0"] = DONE
             else:
-                self._values["output_int_register_0"] = 0  # busy until the motion arrives
+                self._blocking_move = True  # DONE is signalled when the motion arrives
             return
         if cmd == 24:  # servoL: the fake tracks the setpoint exactly
             self._motion = None
@@ -220,10 +280,7 @@ class FakeURRobot:
         if cmd in REALTIME_COMMANDS:
             return
         if cmd in (15, 16, 33, 34):  # speedStop, servoStop, stopL, stopJ
-            if self._motion is not None:
-                self._motion = None
-                self._async_toggle = -2 if self._async_toggle == -1 else -1
-                self._values["output_int_register_2"] = self._async_toggle
+            self._kill_async_move()
         elif cmd == 35:
             self._watchdog_hz = d[0] if d[0] > 0 else None
         elif cmd == 31:
@@ -233,6 +290,11 @@ class FakeURRobot:
             self._stop_program()
             return
         self._values["output_int_register_0"] = DONE
+
+    def _kill_async_move(self) -> None:
+        if self._motion is not None:
+            self._motion = None
+            self._write_async_progress(-1)
 
     def _start_motion(self, target: np.ndarray, speed_m_s: float) -> None:
         start = np.array(self._values["actual_TCP_pose"], dtype=np.float64)

@@ -1,255 +1,196 @@
-"""A loopback UR controller that speaks the real protocols, for testing ur_rtde-based code offline.
+"""A loopback UR controller for ur_rtde, in a child process, with fault injection.
 
-:class:`FakeURController` serves RTDE (30004), the dashboard (29999) and the script port (30003)
-on one loopback address. ur_rtde 1.6.5 hard-codes 30004 and 30003, so instead of ephemeral ports
-each controller takes its own address in 127.0.0.0/8 (all loopback on Linux); nothing is ever
-reachable from outside the machine. Fault injection: :meth:`drop_connections`,
-:meth:`protective_stop`, :meth:`freeze_timestamp` (stale data), ``silent=True`` (accepts, never
-answers) and :meth:`FakeURRobot.set` for any mode or speed-scaling change.
+ur_rtde (1.6.5) holds the GIL while it blocks in native code, so a server sharing its process
+would deadlock; :class:`FakeURController` therefore runs :class:`~.ur_services.URControllerServer`
+in a child Python process and talks to it over the child's stdin/stdout (one JSON line each way).
+The child exits when the parent closes it, when the parent dies (stdin EOF) or after
+``lifetime_s``. It binds RTDE 30004, dashboard 29999 and script 30003 on its own 127.x.y.z.
 
     with FakeURController() as ur:
         r = rtde_receive.RTDEReceiveInterface(ur.host)
+        ur.protective_stop()
+        assert r.isProtectiveStopped()
+
+Faults: :meth:`drop_connections` (the robot disappears), :meth:`protective_stop`,
+:meth:`freeze_timestamp` (stale data), ``silent=True`` (accepts and never answers), and
+:meth:`set_state` for robot mode, safety mode, runtime state or speed scaling.
 """
 
 from __future__ import annotations
 
-import errno
-import random
-import socket
-import struct
+import argparse
+import json
+import subprocess
+import sys
 import threading
 import time
+from dataclasses import asdict
+from typing import Any, Callable
 
-from . import rtde_wire as w
-from .dashboard import DashboardSession
-from .fake_ur_robot import FakeURRobot
+from .fake_ur_robot import CommandRecord
 
-RTDE_PORT, DASHBOARD_PORT, SCRIPT_PORT = 30004, 29999, 30003
-
-
-def _bind(host: str, port: int) -> socket.socket:
-    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-    sock.bind((host, port))
-    sock.listen(8)
-    sock.settimeout(0.1)
-    return sock
-
-
-def _bind_all(host: str | None, ports: tuple[int, ...]) -> tuple[str, list[socket.socket]]:
-    """Bind every port on ``host``, or on the first free random 127.x.y.z address when host is None."""
-    rng = random.Random()
-    for _ in range(50):
-        cand = host or f"127.{rng.randint(1, 254)}.{rng.randint(0, 255)}.{rng.randint(2, 254)}"
-        socks: list[socket.socket] = []
-        try:
-            for port in ports:
-                socks.append(_bind(cand, port))
-            return cand, socks
-        except OSError as exc:
-            for s in socks:
-                s.close()
-            if host is not None or exc.errno != errno.EADDRINUSE:
-                raise
-    raise OSError("no free loopback address for a fake UR controller")
+_START_TIMEOUT_S = 20.0
 
 
 class FakeURController:
-    """RTDE + dashboard + script servers around one :class:`FakeURRobot` (``.robot``)."""
+    """Proxy to a fake UR controller process; ``host`` is the loopback address it serves."""
 
     def __init__(self, host: str | None = None, *, silent: bool = False, stream_hz: float = 250.0,
-                 robot: FakeURRobot | None = None, lifetime_s: float = 600.0) -> None:
-        self.robot = robot or FakeURRobot()
-        self.silent = silent
-        self.stream_hz = stream_hz
-        self.host, socks = _bind_all(host, (RTDE_PORT, DASHBOARD_PORT, SCRIPT_PORT))
-        self._listeners = dict(zip(("rtde", "dashboard", "script"), socks))
-        self._clients: list[socket.socket] = []
+                 lifetime_s: float = 300.0) -> None:
+        argv = [sys.executable, "-m", __name__, "--stream-hz", str(stream_hz), "--lifetime-s", str(lifetime_s)]
+        if host:
+            argv += ["--host", host]
+        if silent:
+            argv.append("--silent")
+        self._proc = subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
         self._lock = threading.Lock()
-        self._stop = threading.Event()
-        self._deadline = time.monotonic() + lifetime_s  # a forgotten server still goes away
-        self._threads = [threading.Thread(target=self._accept_loop, args=(k,), daemon=True, name=f"fake-ur-{k}")
-                         for k in self._listeners]
-        for t in self._threads:
-            t.start()
+        self._closed = False
+        hello = self._read_line(_START_TIMEOUT_S)
+        self.host: str = hello["host"]
 
-    # ---------------------------------------------------------------- lifecycle and faults
+    def _read_line(self, timeout_s: float) -> dict[str, Any]:
+        result: list[str] = []
+        reader = threading.Thread(target=lambda: result.append(self._proc.stdout.readline()), daemon=True)
+        reader.start()
+        reader.join(timeout_s)
+        if not result or not result[0]:
+            self._proc.kill()
+            raise RuntimeError("fake UR controller process did not answer")
+        return json.loads(result[0])
+
+    def _call(self, op: str, **args: Any) -> Any:
+        with self._lock:
+            if self._closed:
+                raise RuntimeError("fake UR controller is closed")
+            self._proc.stdin.write(json.dumps({"op": op, "args": args}) + "\n")
+            self._proc.stdin.flush()
+            reply = self._read_line(10.0)
+        if "error" in reply:
+            raise RuntimeError(reply["error"])
+        return reply["ok"]
+
+    # ---------------------------------------------------------------- queries
+    def commands(self) -> list[CommandRecord]:
+        """Every command received so far, in order (see :class:`CommandRecord`)."""
+        return [CommandRecord(**{**c, "doubles": tuple(c["doubles"]), "ints": tuple(c["ints"])})
+                for c in self._call("commands")]
+
+    def command_names(self) -> list[str]:
+        return [c.name for c in self.commands()]
+
+    def events(self) -> list[str]:
+        """Fault and dashboard events (``"protective stop"``, ``"dashboard: stop"``, ...)."""
+        return self._call("events")
+
+    def scripts(self) -> list[str]:
+        """Every URScript program uploaded on port 30003."""
+        return self._call("scripts")
+
+    def now_s(self) -> float:
+        """The fake controller's clock (the ``time_s`` of :class:`CommandRecord` and ``timestamp``)."""
+        return self._call("now_s")
+
+    def clear_records(self) -> None:
+        """Forget recorded commands and events."""
+        self._call("clear_records")
+
+    def reset_faults(self) -> None:
+        """Healthy robot again: modes 7/1, no stop bits, speed scaling 1, timestamp live."""
+        self._call("reset_faults")
+
+    def get_state(self, name: str) -> Any:
+        """Current value of one RTDE output variable, e.g. ``"actual_TCP_pose"``."""
+        return self._call("get", name=name)
+
+    def wait_for(self, predicate: Callable[[], bool], timeout_s: float = 2.0, poll_s: float = 0.005) -> bool:
+        """Poll ``predicate()`` until true or ``timeout_s``."""
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            if predicate():
+                return True
+            time.sleep(poll_s)
+        return bool(predicate())
+
+    # ---------------------------------------------------------------- faults
+    # Each fault returns the fake's clock at injection, to time the reaction against CommandRecord.time_s.
+    def set_state(self, **values: Any) -> float:
+        """Overwrite output variables, e.g. ``set_state(robot_mode=5)``, ``set_state(speed_scaling=0.0)``."""
+        return self._call("set", values=values)
+
+    def protective_stop(self, stop_program: bool = True) -> float:
+        return self._call("protective_stop", stop_program=stop_program)
+
+    def freeze_timestamp(self, frozen: bool = True) -> float:
+        return self._call("freeze_timestamp", frozen=frozen)
+
+    def drop_connections(self, refuse_new: bool = True) -> float:
+        return self._call("drop_connections", refuse_new=refuse_new)
+
+    # ---------------------------------------------------------------- lifecycle
+    def close(self) -> None:
+        """Stop the child process (safe twice)."""
+        if self._closed:
+            return
+        try:
+            self._call("close")
+        except (RuntimeError, OSError, ValueError):
+            pass
+        self._closed = True
+        try:
+            self._proc.stdin.close()
+            self._proc.wait(timeout=3.0)
+        except (OSError, subprocess.TimeoutExpired):
+            self._proc.kill()
+            self._proc.wait(timeout=3.0)
+        if self._proc.stdout:
+            self._proc.stdout.close()
+
     def __enter__(self) -> "FakeURController":
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def close(self) -> None:
-        """Stop every service and close every socket (safe twice)."""
-        self._stop.set()
-        self.drop_connections()
-        for t in self._threads:
-            t.join(timeout=1.0)
 
-    def drop_connections(self, refuse_new: bool = True) -> None:
-        """The robot disappears: close every client socket, and (by default) stop listening."""
-        with self._lock:
-            if refuse_new:
-                for s in self._listeners.values():
-                    s.close()
-            for c in self._clients:
-                try:
-                    c.shutdown(socket.SHUT_RDWR)
-                except OSError:
-                    pass
-                c.close()
-            self._clients.clear()
-        if refuse_new:
-            self._stop.set()
+def _serve(args: argparse.Namespace) -> None:
+    from .ur_services import URControllerServer
 
-    def protective_stop(self, stop_program: bool = True) -> None:
-        self.robot.protective_stop(stop_program=stop_program)
-
-    def freeze_timestamp(self, frozen: bool = True) -> None:
-        self.robot.freeze_timestamp(frozen)
-
-    def wait_for(self, predicate, timeout_s: float = 2.0) -> bool:
-        """Poll ``predicate()`` until true or ``timeout_s``; for tests."""
-        end = time.monotonic() + timeout_s
-        while time.monotonic() < end:
-            if predicate():
-                return True
-            time.sleep(0.002)
-        return bool(predicate())
-
-    # ---------------------------------------------------------------- connection handling
-    def _accept_loop(self, kind: str) -> None:
-        listener = self._listeners[kind]
-        while not self._stop.is_set() and time.monotonic() < self._deadline:
-            try:
-                conn, _ = listener.accept()
-            except socket.timeout:
-                continue
-            except OSError:
-                return
-            conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-            with self._lock:
-                self._clients.append(conn)
-            target = {"rtde": self._serve_rtde, "dashboard": self._serve_dashboard, "script": self._serve_script}[kind]
-            if self.silent:
-                target = self._serve_silent
-            threading.Thread(target=self._guard, args=(target, conn), daemon=True).start()
-
-    def _guard(self, target, conn: socket.socket) -> None:
+    server = URControllerServer(args.host, silent=args.silent, stream_hz=args.stream_hz, lifetime_s=args.lifetime_s)
+    robot = server.robot
+    ops: dict[str, Callable[..., Any]] = {
+        "commands": lambda: [asdict(c) for c in list(robot.commands)],
+        "events": lambda: list(robot.events),
+        "scripts": lambda: list(robot.scripts),
+        "get": lambda name: robot.get(name),
+        "set": lambda values: robot.set(**values),
+        "protective_stop": robot.protective_stop,
+        "freeze_timestamp": robot.freeze_timestamp,
+        "drop_connections": lambda refuse_new: (server.drop_connections(refuse_new), robot.now_s())[1],
+        "now_s": robot.now_s,
+        "clear_records": robot.clear_records,
+        "reset_faults": robot.reset_faults,
+        "close": server.close,
+    }
+    print(json.dumps({"host": server.host}), flush=True)
+    timer = threading.Timer(args.lifetime_s, server.close)
+    timer.daemon = True
+    timer.start()
+    for line in sys.stdin:  # EOF: the parent is gone
+        req = json.loads(line)
         try:
-            target(conn)
-        except (OSError, ConnectionError, struct.error):
-            pass  # the client went away, or drop_connections closed the socket
-        finally:
-            with self._lock:
-                if conn in self._clients:
-                    self._clients.remove(conn)
-            conn.close()
-
-    def _serve_silent(self, conn: socket.socket) -> None:
-        """Accept and read, never answer: what makes an unguarded ur_rtde constructor block forever."""
-        conn.settimeout(0.2)
-        while not self._stop.is_set():
-            try:
-                if not conn.recv(4096):
-                    return
-            except socket.timeout:
-                continue
-
-    def _serve_dashboard(self, conn: socket.socket) -> None:
-        DashboardSession(conn, self.robot, self._stop).run()
-
-    def _serve_script(self, conn: socket.socket) -> None:
-        """Collect URScript; a program ending in ``end`` after a quiet 20 ms is complete and starts."""
-        conn.settimeout(0.02)
-        buf = b""
-        while not self._stop.is_set():
-            try:
-                chunk = conn.recv(65536)
-                if not chunk:
-                    return
-                buf += chunk
-                continue
-            except socket.timeout:
-                pass
-            text = buf.decode("utf-8", "replace")
-            if text.rstrip().endswith("end") and "def " in text:
-                self.robot.script_received(text)
-                buf = b""
-
-    def _serve_rtde(self, conn: socket.socket) -> None:
-        session = _RTDESession(conn, self)
-        session.run()
+            out = {"ok": ops[req["op"]](**req["args"])}
+        except Exception as exc:  # reported to the parent, which raises it
+            out = {"error": repr(exc)}
+        print(json.dumps(out), flush=True)
+        if req["op"] == "close":
+            break
+    server.close()
 
 
-class _RTDESession:
-    """One RTDE client: recipes, start/pause, and a sender thread streaming output packages."""
-
-    def __init__(self, conn: socket.socket, server: FakeURController) -> None:
-        self.conn, self.server, self.robot = conn, server, server.robot
-        self.outputs: w.Recipe | None = None
-        self.output_hz = 125.0
-        self.inputs: dict[int, w.Recipe] = {}
-        self.streaming = threading.Event()
-        self.send_lock = threading.Lock()
-
-    def send(self, ptype: int, payload: bytes) -> None:
-        with self.send_lock:
-            self.conn.sendall(w.packet(ptype, payload))
-
-    def run(self) -> None:
-        sender = threading.Thread(target=self._stream, daemon=True)
-        sender.start()
-        try:
-            while not self.server._stop.is_set():
-                ptype, payload = w.read_packet(self.conn)
-                self._handle(ptype, payload)
-        finally:
-            self.streaming.clear()
-            self.server._stop.is_set() or None
-
-    def _handle(self, ptype: int, payload: bytes) -> None:
-        if ptype == w.REQUEST_PROTOCOL_VERSION:
-            (version,) = struct.unpack(">H", payload[:2])
-            self.send(ptype, struct.pack(">B", 1 if version in (1, 2) else 0))
-        elif ptype == w.GET_URCONTROL_VERSION:
-            self.send(ptype, struct.pack(">IIII", *self.robot.controller_version))
-        elif ptype == w.CONTROL_PACKAGE_SETUP_OUTPUTS:
-            (self.output_hz,) = struct.unpack(">d", payload[:8])
-            self.outputs = self._recipe(1, w.split_names(payload[8:]))
-            self.send(ptype, struct.pack(">B", 1) + self._types_reply(self.outputs))
-        elif ptype == w.CONTROL_PACKAGE_SETUP_INPUTS:
-            recipe = self._recipe(len(self.inputs) + 1, w.split_names(payload))
-            self.inputs[recipe.recipe_id] = recipe
-            self.send(ptype, struct.pack(">B", recipe.recipe_id) + self._types_reply(recipe))
-        elif ptype == w.CONTROL_PACKAGE_START:
-            self.streaming.set()
-            self.send(ptype, struct.pack(">B", 1))
-        elif ptype == w.CONTROL_PACKAGE_PAUSE:
-            self.streaming.clear()
-            self.send(ptype, struct.pack(">B", 1))
-        elif ptype == w.DATA_PACKAGE:
-            recipe = self.inputs.get(payload[0])
-            if recipe is not None:
-                self.robot.on_input(recipe.unpack(payload[1:]))
-
-    @staticmethod
-    def _recipe(recipe_id: int, names: tuple[str, ...]) -> w.Recipe:
-        return w.Recipe(recipe_id, names, tuple(w.variable_type(n) or "NOT_FOUND" for n in names))
-
-    @staticmethod
-    def _types_reply(recipe: w.Recipe) -> bytes:
-        return ",".join(recipe.types).encode("ascii")
-
-    def _stream(self) -> None:
-        while not self.server._stop.is_set():
-            if not self.streaming.wait(0.1) or self.outputs is None or "NOT_FOUND" in self.outputs.types:
-                continue
-            period = 1.0 / max(1.0, min(self.output_hz, self.server.stream_hz))
-            values = self.robot.snapshot(self.outputs.names)
-            try:
-                self.send(w.DATA_PACKAGE, struct.pack(">B", self.outputs.recipe_id) + self.outputs.pack(values))
-            except OSError:
-                return
-            time.sleep(period)
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--host")
+    parser.add_argument("--silent", action="store_true")
+    parser.add_argument("--stream-hz", type=float, default=250.0)
+    parser.add_argument("--lifetime-s", type=float, default=300.0)
+    _serve(parser.parse_args())

@@ -1,0 +1,1 @@
+from grasptune_plugins.hw_run import run  # noqa: F401

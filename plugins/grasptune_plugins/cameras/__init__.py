@@ -1,0 +1,1 @@
+"""Depth cameras: ``realsense`` (Intel RealSense D400 series through pyrealsense2)."""
