@@ -1,13 +1,21 @@
 """The pure-PyTorch Contact-GraspNet port: primitives against brute force, strict load, reference fixture.
 
-The fixture (``shared/fixtures/contact_graspnet/002330_reference.npz``) was made by cgn-pytorch 0.4.3 itself.
-FPS indices and contact points must match exactly. Everything after the first matrix product is float32
-arithmetic whose rounding depends on the BLAS kernels of the CPU that ran it (switching only MKL's code path
-on one machine moves logits by ~1e-3): scores, widths and the selected grasps are checked at 1e-5, and the
-raw logits and all 2048 poses at the float32 noise level measured here (see the printed figures).
+The fixture (``shared/fixtures/contact_graspnet/002330_reference.npz``) is documented as made by cgn-pytorch
+0.4.3 itself. FPS indices, contact points and the selection must match exactly; scores and widths (all 2048
+candidates) and the selected grasps' poses and logits within 1e-5.
+
+Raw logits, all-candidate poses and the head input are float32 results whose last bits depend on the BLAS
+kernel, not on the formulation: the wheel's own ``CGN.forward`` run on this machine (PyG 2.8.1, spec section 7
+kernels; ``test_contact_graspnet_wheel.py``) is bit-identical to this port on every array, and both differ
+from the fixture by the same 2.4e-4 on the head input; changing only MKL's sgemm code path
+(``MKL_CBWR=AVX2``) moves the head input by 2.0e-4. So those arrays are checked against a float64 evaluation
+of the same network instead: the fixture must lie within float32 noise of it (any formulation slip moves
+scores by ~1e-1) and this port must be no less accurate than the fixture.
 """
 
 from __future__ import annotations
+
+import copy
 
 import numpy as np
 import pytest
@@ -47,6 +55,18 @@ def reference():
 @pytest.fixture(scope="module")
 def prediction(model, reference):
     return predict(model, reference["input_points"], centre=False)
+
+
+@pytest.fixture(scope="module")
+def float64_outputs(model, reference) -> dict[str, np.ndarray]:
+    """The same network, weights, neighbour sets and pose assembly, evaluated in float64 (about 9 s)."""
+    points = torch.from_numpy(reference["input_points"])
+    model64 = copy.deepcopy(model).double()
+    with torch.inference_mode():
+        heads = model64(points.double(), pointnet2.farthest_point_sample(points, 2048))
+        poses, widths = assemble_grasps(heads)
+    return {"point_features": heads.point_features.numpy(), "logits": heads.logits.numpy(),
+            "scores": torch.sigmoid(heads.logits).numpy(), "poses": poses.numpy(), "widths": widths.numpy()}
 
 
 # -- primitives ------------------------------------------------------------------------------------
@@ -134,11 +154,31 @@ def test_fixture_reproduction(prediction, reference):
     assert diffs["contact_points"] == 0.0
     for key in ("scores", "widths", "poses_selected", "logits_selected"):
         assert diffs[key] <= 1e-5, key
-    # Float32 rounding noise across BLAS kernels (measured here: 1.2e-5 relative, poses 1.2e-4 on 24 of
-    # 2048 low-score candidates); the fixture itself is 8.7e-4 from a float64 evaluation.
+    # Float32 kernel noise (see the module docstring); measured here: logits 1.1e-5 relative, poses 1.2e-4
+    # (rotation columns of low-score candidates, whose raw head vectors differ by ~1e-3).
     assert diffs["logits_rel"] <= 1e-4
     assert diffs["poses"] <= 1e-3
     assert np.median(np.abs(out.poses - ref["poses"])) <= 1e-6
+
+
+# Max abs error of a float32 run against float64 that still counts as float32 noise, per array. Measured on
+# this machine (fixture / this port): point_features 1.1e-3 / 8.8e-4 (values up to 53), logits 5.3e-3 /
+# 4.0e-3, poses 8.7e-4 / 8.7e-4, scores 5.2e-6 / 5.0e-6, widths 1.2e-6 / 1.4e-6.
+FLOAT32_NOISE = {"point_features": 3e-3, "logits": 1.5e-2, "poses": 3e-3, "scores": 2e-5, "widths": 5e-6}
+
+
+def test_float32_error_is_no_larger_than_the_fixtures(prediction, reference, float64_outputs):
+    """All 2048 candidates: fixture and port are two float32 roundings of the same float64 computation."""
+    ours = {"point_features": prediction.point_features, "logits": prediction.logits,
+            "scores": prediction.scores, "poses": prediction.poses, "widths": prediction.widths_m}
+    report = []
+    for key, exact in float64_outputs.items():
+        fixture_err = np.abs(reference[key].astype(np.float64) - exact).max()
+        our_err = np.abs(ours[key].astype(np.float64) - exact).max()
+        report.append(f"{key} fixture {fixture_err:.3g} ours {our_err:.3g}")
+        assert fixture_err <= FLOAT32_NOISE[key], f"{key}: the fixture is not this network ({fixture_err:.3g})"
+        assert our_err <= max(1.5 * fixture_err, 1e-7), f"{key}: {our_err:.3g} vs the fixture's {fixture_err:.3g}"
+    print("\nmax abs error vs float64: " + ", ".join(report))
 
 
 def test_adapter_on_the_fixture_cloud_gives_the_fixture_grasps(reference):

@@ -4,6 +4,10 @@ Attribute paths match the checkpoint ``contact_graspnet/current.pth`` exactly, s
 ``strict=True`` (``shared/specs/contact-graspnet-port.md`` section 1.2). The forward pass follows sections
 3-4 of that spec; every tensor is float32 and every point array is ``(n, 3)`` in metres, in the frame of the
 input cloud (which should be gravity-aligned, z up, and mean-centred: the training distribution).
+
+Numerics: on one machine the outputs are bit-identical to the wheel's own ``CGN.forward`` (PyG 2.8.1 with the
+spec's section 7 kernels; ``tests/plugins/proposals/test_contact_graspnet_wheel.py``). Their last float32 bits
+depend on the BLAS kernel (MKL code path, thread count), not only on the formulation.
 """
 
 from __future__ import annotations
