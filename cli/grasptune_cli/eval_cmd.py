@@ -1,8 +1,8 @@
-"""``grasptune eval``: the paired, seeded, resumable simulated benchmark."""
+"""``grasptune eval``: the paired, seeded, resumable simulated benchmark (main, heldout and ablation protocols)."""
 
 from __future__ import annotations
 
-import json
+import os
 from pathlib import Path
 from typing import Optional
 
@@ -12,7 +12,7 @@ from grasptune_sdk.errors import InvalidInputError
 
 from .output import emit_json, fail, json_stdout, user_errors
 
-SECONDS_PER_EPISODE_EST = 1.6  # measured order of magnitude at 200 x 350 on this class of machine
+MAX_LOCAL_WORKERS = 64
 
 
 def _floats(field: str, text: str) -> tuple[float, ...]:
@@ -20,6 +20,17 @@ def _floats(field: str, text: str) -> tuple[float, ...]:
         return tuple(float(v) for v in text.split(",") if v.strip())
     except ValueError:
         raise InvalidInputError(field, text, "comma-separated numbers, e.g. 0,0.2,0.4") from None
+
+
+def _ints(field: str, text: str) -> tuple[int, ...]:
+    try:
+        return tuple(int(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise InvalidInputError(field, text, "comma-separated integers, e.g. 0,1,2") from None
+
+
+def _names(text: Optional[str]) -> Optional[tuple[str, ...]]:
+    return None if text is None else tuple(c.strip() for c in text.split(",") if c.strip())
 
 
 def _classes(text: str, objects_dir: Optional[str]) -> tuple[str, ...]:
@@ -44,31 +55,57 @@ def _shape(text: str) -> tuple[int, int]:
 
 
 def eval_command(
-    generator: str = typer.Option("oracle", help="Proposal source (see `grasptune plugins`)."),
-    controllers: str = typer.Option("raw,scripted", help="Comma-separated policies, all run on the same proposals."),
-    classes: str = typer.Option("all", help="'all' or comma-separated categories, e.g. apple,banana."),
-    occlusion: str = typer.Option("0", help="Nominal occlusion levels, e.g. 0,0.2,0.4."),
-    trials: int = typer.Option(5, help="Trials per (class, occlusion) cell and per controller."),
+    protocol: str = typer.Option("main", help="main | heldout (four category-disjoint folds) | ablation."),
+    generator: Optional[str] = typer.Option(None, help="Proposal source(s), comma-separated, e.g. vgn,antipodal,oracle "
+                                            "(default: oracle for main, vgn for heldout/ablation)."),
+    controllers: Optional[str] = typer.Option(None, help="Comma-separated policies, all run on the same proposals "
+                                              "(default: raw,scripted | raw,grasptune | raw + every grasptune:<variant>)."),
+    classes: Optional[str] = typer.Option(None, help="'all' or comma-separated categories (default: the preset's)."),
+    occlusion: Optional[str] = typer.Option(None, help="Nominal occlusion levels, e.g. 0,0.2,0.4 (default: preset / 0)."),
+    trials: Optional[int] = typer.Option(None, help="Trials per (class, occlusion) cell and controller (default: preset / 5)."),
     seed: int = typer.Option(0, help="Base seed; episode seeds derive from it."),
+    seeds: Optional[str] = typer.Option(None, help="Several base seeds, e.g. 0,1,2: replicates (training too), "
+                                        "reported as mean +- std. Overrides --seed."),
+    preset: Optional[str] = typer.Option(None, help="smoke | reduced | paper (paper: 6,000 trials per controller per generator)."),
+    folds: Optional[str] = typer.Option(None, help="Held-out folds to run (heldout; default A,B,C,D)."),
+    ablations: Optional[str] = typer.Option(None, help="Ablation variants to train and compare (ablation; default all)."),
+    train_preset: Optional[str] = typer.Option(None, help="`grasptune train --preset` for heldout/ablation "
+                                               "(default: smoke for --preset smoke, else default / paper)."),
+    data: Optional[Path] = typer.Option(None, help="Shared demonstration store for heldout/ablation (default DIR/demos)."),
     noise_mm: float = typer.Option(0.0, "--noise-mm", help="Oracle lateral offset magnitude (mm)."),
     noise_deg: float = typer.Option(0.0, "--noise-deg", help="Oracle yaw error magnitude (deg)."),
-    workers: int = typer.Option(1, help="Local worker processes (one MuJoCo world each)."),
+    workers: Optional[int] = typer.Option(None, help="Local worker processes, one MuJoCo world each (default 1; 0 = in "
+                                          "this process). With --ray: Ray actors (default: one per cluster CPU)."),
+    ray: Optional[str] = typer.Option(None, "--ray", help="Run episodes on Ray: an address, 'auto', or 'local' "
+                                      "(a private local cluster). Needs the optional 'ray' extra of grasptune."),
     out: Optional[Path] = typer.Option(None, help="Results directory (may hold unrelated files)."),
     resume: Optional[Path] = typer.Option(None, help="Continue the interrupted run stored in this directory."),
     tactile_res: str = typer.Option("200x350", help="Simulated tactile resolution: 200x350 or 100x175."),
     objects: Optional[Path] = typer.Option(None, help="Folder of <category>.obj/.stl meshes replacing the catalogue."),
     grip_force: float = typer.Option(10.0, help="Grip force limit (N)."),
     weights: Optional[str] = typer.Option(None, help="Generator weights (file or models folder)."),
-    checkpoint: Optional[str] = typer.Option(None, help="Policy checkpoint for the 'grasptune' controller."),
+    checkpoint: Optional[str] = typer.Option(None, help="Policy checkpoint for the 'grasptune' controller (main "
+                                             "protocol; '{seed}' in it is replaced by each base seed)."),
+    html: bool = typer.Option(False, "--html", help="Also write DIR/report.html (one file, plots embedded)."),
     json_out: bool = typer.Option(False, "--json", help="Print summary.json to stdout and nothing else."),
+    from_log: Optional[list[Path]] = typer.Option(None, "--from-log", help="Summarize real-robot trial logs "
+                                                  "(JSONL from `grasptune run`) instead of simulating; more logs "
+                                                  "may follow as arguments."),
+    more_logs: Optional[list[Path]] = typer.Argument(None, hidden=True),
 ) -> None:
-    """Evaluate controllers on simulated trials; writes DIR/results.jsonl and DIR/summary.json."""
-    from grasptune_sdk.bench import evaluate
-    from grasptune_sdk.bench.plan import EvalConfig, plan
+    """Evaluate controllers on simulated trials; writes DIR/results.jsonl, DIR/summary.json and DIR/report.md."""
+    from .from_log import collect_logs, from_log_command
+
+    logs = collect_logs(from_log, more_logs)
+    if logs is not None:
+        return from_log_command(logs, out, json_out)
+    from grasptune_sdk.bench import protocol as proto
+    from grasptune_sdk.bench.config import EvalConfig
     from grasptune_sdk.bench.results import ResultsStore
-    from grasptune_sdk.bench.summary import format_table, summarize
+    from grasptune_sdk.bench.summary import format_table
 
     with user_errors(), json_stdout(json_out):
+        execution = _execution(workers, ray)
         if resume is not None:
             store = ResultsStore(resume)
             config = EvalConfig.from_json(store.load_config())
@@ -77,48 +114,98 @@ def eval_command(
             if out is None:
                 fail("--out DIR is required (or --resume DIR)")
             objects_dir = str(objects.resolve()) if objects else None
-            if workers < 1 or workers > 64:
-                raise InvalidInputError("workers", workers, "[1, 64]")
-            config = EvalConfig(
-                generator=generator, controllers=tuple(c.strip() for c in controllers.split(",") if c.strip()),
-                classes=_classes(classes, objects_dir), occlusions=_floats("occlusion", occlusion), trials=trials,
-                seed=seed, noise_mm=noise_mm, noise_deg=noise_deg, tactile_shape=_shape(tactile_res),
-                grip_force_n=grip_force, objects_dir=objects_dir, weights=weights, checkpoint=checkpoint,
-            )
+            config = _build(out, protocol, preset, generator, controllers, classes, occlusion, trials, seed, seeds,
+                            folds, ablations, train_preset, data, objects_dir, noise_mm=noise_mm, noise_deg=noise_deg,
+                            tactile_shape=_shape(tactile_res), grip_force_n=grip_force, weights=weights,
+                            checkpoint=str(Path(checkpoint).resolve()) if checkpoint else None)
             _check_components(config)
             store = ResultsStore(out)
             store.open_run(config.to_json(), resume=False)
-        todo = evaluate.pending(config, store)
-        n_eps = sum(len(m) for _, m in todo)
-        total = len(plan(config))
-        eta_min = n_eps * SECONDS_PER_EPISODE_EST / max(workers, 1) / 60
-        typer.echo(f"{total} trials x {len(config.controllers)} controllers; {len(todo)} trials to run "
-                   f"(~{eta_min:.1f} min estimated with {workers} worker(s))", err=True)
-        _run_with_progress(evaluate, config, store, workers, len(todo))
-        rows = list(store.rows())
-        summary = summarize(rows, list(config.controllers))
-        (store.dir / "summary.json").write_text(json.dumps(summary, indent=2))
-        _write_report(store.dir, summary, config)
+        log = lambda msg: typer.echo(msg, err=True)  # noqa: E731
+        try:
+            proto.train_if_needed(config, store, execution.workers or 1, log)
+            _evaluate_with_progress(proto, config, store, execution)
+        except KeyboardInterrupt:
+            proto.finalize(config, store, html=html)  # what finished is kept and summarised
+            fail(f"interrupted; finished trials are in {store.results_path}; continue with "
+                 f"`grasptune eval --resume {store.dir}`", code=130)
+        summary = proto.finalize(config, store, html=html)
     if json_out:
         emit_json(summary)
     else:
         typer.echo(format_table(summary))
-        typer.echo(f"results: {store.results_path}\nsummary: {store.dir / 'summary.json'}")
+        typer.echo(f"results: {store.results_path}\nsummary: {store.dir / 'summary.json'}\nreport: {store.dir / 'report.md'}")
+
+
+def _execution(workers: Optional[int], ray: Optional[str]):
+    from grasptune_sdk.bench.evaluate import Execution
+
+    if ray is not None:
+        if workers is not None and workers < 1:
+            raise InvalidInputError("workers", workers, ">= 1 Ray actors")
+        return Execution(workers=workers, ray_address=ray)
+    n = 1 if workers is None else workers
+    if not 0 <= n <= MAX_LOCAL_WORKERS:
+        raise InvalidInputError("workers", n, f"[0, {MAX_LOCAL_WORKERS}] (0 = in this process)")
+    return Execution(workers=n)
+
+
+def _build(out: Path, protocol, preset, generator, controllers, classes, occlusion, trials, seed, seeds, folds,
+           ablations, train_preset, data, objects_dir, **rest):
+    from grasptune_sdk.bench.options import Request, build_config
+
+    req = Request(protocol=protocol, preset=preset, generators=_names(generator), controllers=_names(controllers),
+                  classes=None if classes is None else _classes(classes, objects_dir),
+                  occlusions=None if occlusion is None else _floats("occlusion", occlusion), trials=trials,
+                  seeds=_ints("seeds", seeds) if seeds else (seed,), folds=_names(folds), ablations=_names(ablations),
+                  train_preset=train_preset, data_dir=str(data) if data else None, objects_dir=objects_dir)
+    return build_config(req, out, **rest)
 
 
 def _check_components(config) -> None:
+    """Fail fast, before any worker starts: unknown names, generators without a simulator hook, no checkpoint."""
+    from grasptune_sdk.bench.config import LEARNED_POLICY
+    from grasptune_sdk.bench.plan import split_label
     from grasptune_sdk.plugins import build_registry
 
     reg = build_registry()
-    reg.get("proposal", config.generator)
-    for c in config.controllers:
-        reg.get("policy", c)
+    for gen in config.generators:
+        if not hasattr(reg.get("proposal", gen), "propose_sim"):
+            raise InvalidInputError("generator", gen, "a generator that runs in simulation (has propose_sim), "
+                                    "e.g. oracle, antipodal, vgn")
+    for label in config.controllers:
+        policy, _ = split_label(label)
+        reg.get("policy", policy)
+        if policy == LEARNED_POLICY and config.protocol == "main":
+            _check_checkpoint(config)
+    if config.train is not None:
+        from grasptune_sdk.learn.trainutil import PRESETS
+
+        if config.train.preset not in PRESETS:
+            raise InvalidInputError("train-preset", config.train.preset, " | ".join(PRESETS))
 
 
-def _run_with_progress(evaluate, config, store, workers: int, n_trials: int) -> None:
+def _check_checkpoint(config) -> None:
+    if config.checkpoint is None:
+        from grasptune_sdk.learn.policy import DEFAULT_CHECKPOINT
+
+        if not Path(DEFAULT_CHECKPOINT).is_file():
+            raise InvalidInputError("checkpoint", None, "a policy.pt for the grasptune controller (--checkpoint)",
+                                    "no shipped default policy; train one with `grasptune train`")
+        return
+    for s in config.seeds:
+        path = config.checkpoint.format(seed=s)
+        if not os.path.isfile(path):
+            raise InvalidInputError("checkpoint", path, "an existing policy checkpoint file")
+
+
+def _evaluate_with_progress(proto, config, store, execution) -> None:
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
+    from grasptune_sdk.bench import evaluate
+
+    n_trials = len(evaluate.pending(config, store))
     console = Console(stderr=True)
     with Progress(TextColumn("[progress.description]{task.description}"), BarColumn(), MofNCompleteColumn(),
                   TimeRemainingColumn(), console=console, transient=False) as bar:
@@ -131,12 +218,5 @@ def _run_with_progress(evaluate, config, store, workers: int, n_trials: int) -> 
                 held["ok"] += int(bool(r.get("stable_hold")))
             bar.update(task, advance=1, description=f"trials (held {held['ok']}/{held['n']} episodes)")
 
-        evaluate.run(config, store, workers=workers, on_rows=on_rows)
-
-
-def _write_report(out_dir: Path, summary: dict, config) -> None:
-    try:
-        from grasptune_sdk.bench.report import write_report
-    except ImportError:
-        return
-    write_report(out_dir, summary, config)
+        proto.evaluate_pending(config, store, execution, lambda m: console.print(m, markup=False, highlight=False),
+                               on_rows)

@@ -1,56 +1,80 @@
-"""``grasptune eval``'s engine: plan, skip what is done, run the rest locally, append as trials finish.
+"""``grasptune eval``'s evaluation engine: plan, skip what is done, run the rest, append as trials finish.
 
 Resumable by construction: completed (trial, controller) pairs are read back from ``results.jsonl`` and
-never rerun; the summary is always recomputed from that file.
+never rerun; a trial with some controllers done reuses the proposal recorded in its rows. Execution is
+in this process (``workers=0``), in crash-tolerant local worker processes, or on Ray (``ray_address``).
 """
 
 from __future__ import annotations
 
-import multiprocessing as mp
 import sys
-from concurrent.futures import ProcessPoolExecutor, as_completed
+import time
+from dataclasses import dataclass
 from typing import Callable
 
-from .plan import EvalConfig, Trial, plan
+from . import pool
+from .config import EvalConfig
+from .plan import plan, row_key
 from .results import ResultsStore
-from . import runner
 
 
-def pending(config: EvalConfig, store: ResultsStore) -> list[tuple[Trial, list[str]]]:
-    """Trials with the controllers still missing for each."""
-    done = {(r["generator"], r["category"], r["occlusion"], r["seed"], r["controller"]) for r in store.rows()}
+@dataclass(frozen=True)
+class Execution:
+    """How to run (not part of the run's identity): ``workers`` 0 = in this process; ``ray_address`` =
+    Ray (``workers`` is then the number of actors, ``None`` = one per cluster CPU)."""
+
+    workers: int | None = 1
+    ray_address: str | None = None
+
+
+def pending(config: EvalConfig, store: ResultsStore) -> list[pool.Task]:
+    """Trials with the controllers still missing for each, and a recorded row to reuse its proposal."""
+    done: dict[tuple, dict[str, dict]] = {}
+    for r in store.rows():
+        done.setdefault(row_key(r, config.seed), {})[r["controller"]] = r
     todo = []
     for trial in plan(config):
-        missing = [c for c in config.controllers if (*trial.key, c) not in done]
+        have = done.get(trial.key, {})
+        missing = [c for c in config.controllers if c not in have]
         if missing:
-            todo.append((trial, missing))
+            todo.append((trial, missing, _reusable(have)))
     return todo
 
 
-def run(config: EvalConfig, store: ResultsStore, workers: int = 1,
-        on_rows: Callable[[list[dict]], None] | None = None) -> int:
-    """Run every pending trial; returns how many trials were executed now."""
-    todo = pending(config, store)
+def _reusable(rows: dict[str, dict]) -> dict | None:
+    """A finished row of the trial whose proposal can be reused (not one whose proposal step failed)."""
+    for r in rows.values():
+        if "proposal" in r or (not r.get("error") and not r.get("admitted")):
+            return r
+    return None
+
+
+def run(config: EvalConfig, store: ResultsStore, execution: Execution = Execution(),
+        on_rows: Callable[[list[dict]], None] | None = None, log: Callable[[str], None] | None = None,
+        tasks: list[pool.Task] | None = None) -> int:
+    """Run every pending trial (or ``tasks``); returns how many trials were executed now."""
+    todo = pending(config, store) if tasks is None else tasks
     if not todo:
         return 0
-    cfg_json = config.to_json()
-    if workers <= 1:
-        runner._init_worker(cfg_json)
-        for trial, missing in todo:
-            rows = runner.run_trial(trial, missing)
-            store.append(rows)
-            if on_rows:
-                on_rows(rows)
-        return len(todo)
-    ctx = mp.get_context("spawn")  # fresh interpreters: no inherited GL or MuJoCo state
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=runner._init_worker,
-                             initargs=(cfg_json,)) as pool:
-        futures = [pool.submit(runner.run_trial, t, m) for t, m in todo]
-        for fut in as_completed(futures):
-            rows = fut.result()
-            store.append(rows)
-            if on_rows:
-                on_rows(rows)
+    log = log or eprint
+
+    def sink(rows: list[dict]) -> None:
+        now = time.time()
+        for r in rows:
+            r.setdefault("finished_at", now)  # wall-clock of the append, for the run's measured duration
+        store.append(rows)
+        if on_rows:
+            on_rows(rows)
+
+    init_args = (config.to_json(), str(store.dir.resolve()))
+    if execution.ray_address:
+        from .ray_backend import run_ray
+
+        run_ray(todo, execution.ray_address, execution.workers, init_args, sink, log)
+    elif not execution.workers:
+        pool.run_in_process(todo, init_args, sink)
+    else:
+        pool.run_pool(todo, execution.workers, init_args, sink, log)
     return len(todo)
 
 

@@ -1,85 +1,56 @@
-"""The evaluation plan: which trials a run consists of, and their episode seeds.
+"""The evaluation plan: which trials a run consists of, their episode seeds, and which policy each
+controller label runs in each trial.
 
-A trial is one (generator, category, occlusion, index) cell entry; every controller of the run executes
-the same admitted proposal on the same episode seed. Seeds derive from the run's base seed and the cell
-through a hash of the category *name*, so adding or reordering classes never changes other trials' seeds.
+A trial is one (replicate seed, fold, generator, category, occlusion, index) entry; every controller of the
+run executes the same admitted proposal on the same episode seed. Seeds derive from the base seed and the
+cell through a hash of the category *name*, so adding or reordering classes, folds or generators never
+changes another trial's seed (and every generator sees the same scenes).
 """
 
 from __future__ import annotations
 
 import zlib
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
-from ..errors import InvalidInputError
+from .config import LEARNED_POLICY, EvalConfig, TrainSpec
 
-
-@dataclass(frozen=True)
-class EvalConfig:
-    """Everything that defines an evaluation run (stored as ``run.json`` for ``--resume``)."""
-
-    generator: str = "oracle"
-    controllers: tuple[str, ...] = ("raw", "scripted")
-    classes: tuple[str, ...] = ()
-    occlusions: tuple[float, ...] = (0.0,)
-    trials: int = 5
-    seed: int = 0
-    noise_mm: float = 0.0
-    noise_deg: float = 0.0
-    tactile_shape: tuple[int, int] = (200, 350)
-    grip_force_n: float = 10.0
-    objects_dir: str | None = None
-    weights: str | None = None
-    checkpoint: str | None = None
-    extra: dict = field(default_factory=dict)
-
-    def __post_init__(self) -> None:
-        if self.trials < 1:
-            raise InvalidInputError("trials", self.trials, "an integer >= 1")
-        if not self.controllers:
-            raise InvalidInputError("controllers", "", "a comma-separated list of policy names")
-        if len(set(self.controllers)) != len(self.controllers):
-            raise InvalidInputError("controllers", ",".join(self.controllers), "distinct names")
-        for occ in self.occlusions:
-            if not 0.0 <= occ < 1.0:
-                raise InvalidInputError("occlusion", occ, "fractions in [0, 1), e.g. 0,0.2,0.4")
-        if self.noise_mm < 0 or self.noise_mm > 50:
-            raise InvalidInputError("noise_mm", self.noise_mm, "[0, 50] millimetres")
-        if self.noise_deg < 0 or self.noise_deg > 90:
-            raise InvalidInputError("noise_deg", self.noise_deg, "[0, 90] degrees")
-        if tuple(self.tactile_shape) not in ((200, 350), (100, 175)):
-            raise InvalidInputError("tactile_shape", self.tactile_shape, "(200, 350) or (100, 175)")
-
-    def to_json(self) -> dict:
-        d = asdict(self)
-        d["controllers"] = list(self.controllers)
-        d["classes"] = list(self.classes)
-        d["occlusions"] = list(self.occlusions)
-        d["tactile_shape"] = list(self.tactile_shape)
-        return d
-
-    @classmethod
-    def from_json(cls, d: dict) -> "EvalConfig":
-        d = dict(d)
-        for key in ("controllers", "classes", "occlusions", "tactile_shape"):
-            d[key] = tuple(d[key])
-        return cls(**d)
+# The paper's four category-disjoint held-out folds (Held-out-category Transfer), in catalogue names.
+HELDOUT_FOLDS: dict[str, tuple[str, ...]] = {
+    "A": ("lemon", "plum", "peach", "softball", "rubiks_cube"),
+    "B": ("foam_brick", "pear", "golf_ball", "apple", "tomato_soup_can"),
+    "C": ("racquetball", "baseball", "mustard_bottle", "screwdriver", "strawberry"),
+    "D": ("orange", "tennis_ball", "potted_meat_can", "cracker_box", "banana"),
+}
+VARIANT_SEP = ":"  # "grasptune:no-tactile" = the learned policy trained as ablation variant no-tactile
 
 
 @dataclass(frozen=True)
 class Trial:
-    """One proposal-and-seed cell entry, executed by every controller."""
+    """One proposal-and-seed entry, executed by every controller. ``run_seed`` is the replicate's base seed."""
 
     generator: str
     category: str
     occlusion: float
     index: int
     seed: int
+    run_seed: int = 0
+    fold: str = ""
 
     @property
     def key(self) -> tuple:
-        return (self.generator, self.category, self.occlusion, self.seed)
+        return (self.fold, self.run_seed, self.generator, self.category, self.occlusion, self.seed)
+
+
+@dataclass(frozen=True)
+class Binding:
+    """What a controller label runs: a registered policy, with a checkpoint for learned ones."""
+
+    label: str
+    policy: str
+    checkpoint: str | None
 
 
 def episode_seed(base_seed: int, category: str, occlusion: float, index: int) -> int:
@@ -88,11 +59,60 @@ def episode_seed(base_seed: int, category: str, occlusion: float, index: int) ->
     return int(ss.generate_state(1)[0] & 0x7FFFFFFF)
 
 
+def row_key(row: dict, default_seed: int) -> tuple:
+    """The trial key of a results row (rows of older runs carry no ``fold`` / ``run_seed``)."""
+    return (row.get("fold", ""), row.get("run_seed", default_seed), row["generator"], row["category"],
+            row["occlusion"], row["seed"])
+
+
 def plan(config: EvalConfig) -> list[Trial]:
-    """All trials of a run, class-major then occlusion then index."""
+    """All trials of a run: seed-major, then fold, generator, class, occlusion and index."""
+    folds = config.folds or {"": config.classes}
     return [
-        Trial(config.generator, cat, occ, i, episode_seed(config.seed, cat, occ, i))
-        for cat in config.classes
+        Trial(gen, cat, occ, i, episode_seed(s, cat, occ, i), s, fold)
+        for s in config.seeds
+        for fold, members in folds.items()
+        for gen in config.generators
+        for cat in members
         for occ in config.occlusions
         for i in range(config.trials)
     ]
+
+
+def split_label(label: str) -> tuple[str, str | None]:
+    """``"grasptune:no-tactile"`` -> ``("grasptune", "no-tactile")``; ``"raw"`` -> ``("raw", None)``."""
+    policy, _, variant = label.partition(VARIANT_SEP)
+    return policy, (variant or None)
+
+
+def train_dir(run_dir: Path, job_name: str, seed: int) -> Path:
+    """Where a training job of this run writes its checkpoints (``policy.pt`` is the final one)."""
+    return Path(run_dir) / "train" / job_name / f"seed_{seed}"
+
+
+def job_name(fold: str, variant: str | None) -> str:
+    """Training-job folder: ``fold_A`` (heldout) or the variant name (ablation)."""
+    return f"fold_{fold}" if fold else (variant or "full")
+
+
+def bind(config: EvalConfig, run_dir: Path, fold: str, run_seed: int) -> dict[str, Binding]:
+    """Every controller label's policy and checkpoint for one (fold, replicate) of the run.
+
+    Main protocol: learned labels use ``--checkpoint`` (``{seed}`` in it is replaced by the base seed).
+    Heldout / ablation: learned labels use the policy this run trained for that fold / variant and seed.
+    """
+    out = {}
+    for label in config.controllers:
+        policy, variant = split_label(label)
+        ckpt = None
+        if policy == LEARNED_POLICY:
+            if config.protocol == "main":
+                ckpt = config.checkpoint.format(seed=run_seed) if config.checkpoint else None
+            else:
+                ckpt = str(train_dir(run_dir, job_name(fold, variant), run_seed) / "policy.pt")
+        out[label] = Binding(label, policy, ckpt)
+    return out
+
+
+def ablation_labels(train: TrainSpec) -> tuple[str, ...]:
+    return tuple(f"{LEARNED_POLICY}{VARIANT_SEP}{v}" for v in train.variants)

@@ -1,99 +1,124 @@
-"""``DIR/report.md`` with the run's tables and PNG plots, recomputed from the summary every time.
+"""``DIR/report.md`` (and optionally a single-file ``DIR/report.html``), recomputed from the summary every time.
 
-Plots: success by occlusion per generator and controller with 95 % CI whiskers, and per-class bars.
+The report is a list of blocks (headings, paragraphs, :class:`~grasptune_sdk.bench.tables.Table` s, images)
+rendered twice: as Markdown next to its PNGs, and as HTML with the PNGs embedded as base64 so the one
+file can be mailed or attached.
 """
 
 from __future__ import annotations
 
+import base64
+import html
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Union
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+from . import plots, tables
+from .tables import Table
 
 
-def _pct(x: float) -> str:
-    return f"{x * 100:.1f}"
+@dataclass(frozen=True)
+class Heading:
+    text: str
 
 
-def _rate_cell(r: dict) -> str:
-    lo, hi = r["ci95"]
-    return f"{_pct(r['rate'])} [{_pct(lo)}, {_pct(hi)}] (n={r['n']})" if r["n"] else "-"
+@dataclass(frozen=True)
+class Para:
+    text: str
 
 
-def _table(title: str, groups: dict[str, Any], controllers: list[str]) -> list[str]:
-    comps = next(iter(groups.values()))["comparisons"].keys() if groups else []
-    head = ["group", *controllers, *comps]
-    lines = [f"### {title}", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for g, block in groups.items():
-        cells = [_rate_cell(block["controllers"][c]) for c in controllers]
-        for k in comps:
-            d = block["comparisons"][k]
-            lo, hi = d["ci95"]
-            cells.append(f"{d['diff'] * 100:+.1f} [{lo * 100:+.1f}, {hi * 100:+.1f}]")
-        lines.append("| " + " | ".join([g, *cells]) + " |")
-    return lines + [""]
+@dataclass(frozen=True)
+class Image:
+    file: str
+    alt: str
 
 
-def _plot_occlusion(path: Path, summary: dict, controllers: list[str]) -> None:
-    fig, ax = plt.subplots(figsize=(6, 4))
-    occ = summary["per_occlusion"]
-    xs = [float(k) * 100 for k in occ]
-    for c in controllers:
-        ys = [occ[k]["controllers"][c]["rate"] * 100 for k in occ]
-        err = [[(occ[k]["controllers"][c]["rate"] - occ[k]["controllers"][c]["ci95"][0]) * 100 for k in occ],
-               [(occ[k]["controllers"][c]["ci95"][1] - occ[k]["controllers"][c]["rate"]) * 100 for k in occ]]
-        ax.errorbar(xs, ys, yerr=err, marker="o", capsize=4, label=c)
-    gens = ", ".join(summary["per_generator"].keys())
-    ax.set(xlabel="nominal occlusion (%)", ylabel="stable hold | admitted (%)", title=f"generator: {gens}",
-           ylim=(0, 105))
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+Block = Union[Heading, Para, Table, Image]
 
 
-def _plot_classes(path: Path, summary: dict, controllers: list[str]) -> None:
-    per = summary["per_class"]
-    names = list(per)
-    fig, ax = plt.subplots(figsize=(max(6, len(names) * 0.5), 4))
-    width = 0.8 / max(len(controllers), 1)
-    for i, c in enumerate(controllers):
-        ax.bar([j + i * width for j in range(len(names))], [per[n]["controllers"][c]["rate"] * 100 for n in names],
-               width=width, label=c)
-    ax.set_xticks([j + 0.4 - width / 2 for j in range(len(names))], names, rotation=60, ha="right")
-    ax.set(ylabel="stable hold (%)", ylim=(0, 105))
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-def write_report(out_dir: Path, summary: dict, config) -> Path:
-    """Write ``report.md`` and its PNGs into ``out_dir``; returns the report path."""
-    out_dir = Path(out_dir)
-    controllers = list(config.controllers)
-    _plot_occlusion(out_dir / "success_by_occlusion.png", summary, controllers)
-    _plot_classes(out_dir / "success_by_class.png", summary, controllers)
+def _intro(summary: dict, config) -> list[Block]:
     p = summary["proposals"]
+    t = summary.get("timing", {})
+    run = summary.get("run", {})
     lines = [
-        "# GraspTune evaluation report", "",
-        f"Generator `{config.generator}`, controllers {', '.join(controllers)}, {config.trials} trial(s) per "
-        f"(class, occlusion) cell, base seed {config.seed}, oracle noise {config.noise_mm} mm / {config.noise_deg} deg, "
-        f"tactile {config.tactile_shape[0]}x{config.tactile_shape[1]}.", "",
+        f"Protocol `{config.protocol}`{f' (preset `{config.preset}`)' if config.preset else ''}; generators "
+        f"{', '.join(config.generators)}; controllers {', '.join(config.controllers)}; {config.trials} trial(s) per "
+        f"(class, occlusion) cell; base seed(s) {', '.join(map(str, config.seeds))}; oracle noise {config.noise_mm} mm / "
+        f"{config.noise_deg} deg; tactile {config.tactile_shape[0]}x{config.tactile_shape[1]}.",
         f"Trials {p['trials']}; with an admitted proposal {p['trials_with_admitted']}; proposals produced "
-        f"{p['produced']}, admitted {p['admitted_total']}; errored episodes {p['errors']}.", "",
+        f"{p['produced']}, admitted {p['admitted_total']}; errored episodes {p['errors']}.",
         "Rates are P(stable hold | proposal admitted), in %, with normal-approximation 95 % intervals; "
-        "differences use the interval for two independent binomial proportions.", "",
-        *_table("Overall", {"all": summary}, controllers),
-        *_table("By generator", summary["per_generator"], controllers),
-        *_table("By occlusion", summary["per_occlusion"], controllers),
-        *_table("By class", summary["per_class"], controllers),
-        "![success by occlusion](success_by_occlusion.png)", "",
-        "![success by class](success_by_class.png)", "",
+        "differences use the interval for two independent binomial proportions (unclipped).",
     ]
+    if t.get("episodes"):
+        lines.append(f"Measured: {t['episodes']} episodes, mean {t['episode_wall_s_mean']:.2f} s each; summed trial "
+                     f"time {t['trial_wall_s_total'] / 60:.1f} min"
+                     + (f"; first to last append {t['appends_span_s'] / 60:.1f} min wall clock." if t.get("appends_span_s")
+                        else "."))
+    lines += list(run.get("notes", []))
+    return [Heading("GraspTune evaluation report"), *[Para(x) for x in lines]]
+
+
+def build_blocks(summary: dict, config, out_dir: Path) -> list[Block]:
+    """Every block of the report; draws the PNGs into ``out_dir`` as a side effect."""
+    ctrls = list(config.controllers)
+    blocks: list[Block] = _intro(summary, config)
+    optional = [tables.table_heldout(summary, ctrls), tables.table_ablation(summary, ctrls),
+                tables.table_seeds(summary, ctrls), tables.table_training(summary)]
+    blocks += [tables.table_main(summary, ctrls), tables.table_gains(summary), *[t for t in optional if t],
+               tables.table_classes(summary, ctrls), tables.table_proposals(summary)]
+    images = [(plots.plot_occlusion(out_dir, summary, ctrls), "success by occlusion per generator and controller"),
+              (plots.plot_classes(out_dir, summary, ctrls), "success by class"),
+              (plots.plot_heldout(out_dir, summary, ctrls), "held-out folds"),
+              (plots.plot_ablation(out_dir, summary, ctrls), "ablation variants"),
+              (plots.plot_seeds(out_dir, summary), "mean +- std across seeds")]
+    return blocks + [Image(f, alt) for f, alt in images if f]
+
+
+def render_markdown(blocks: list[Block]) -> str:
+    out: list[str] = []
+    for b in blocks:
+        if isinstance(b, Heading):
+            out += [f"# {b.text}", ""]
+        elif isinstance(b, Para):
+            out += [b.text, ""]
+        elif isinstance(b, Table):
+            out += [f"### {b.title}", "", "| " + " | ".join(b.head) + " |", "|" + "---|" * len(b.head)]
+            out += ["| " + " | ".join(r) + " |" for r in b.rows] + [""]
+        else:
+            out += [f"![{b.alt}]({b.file})", ""]
+    return "\n".join(out)
+
+
+def render_html(blocks: list[Block], out_dir: Path) -> str:
+    """One self-contained HTML page: PNGs inlined as base64 data URIs."""
+    e = html.escape
+    body: list[str] = []
+    for b in blocks:
+        if isinstance(b, Heading):
+            body.append(f"<h1>{e(b.text)}</h1>")
+        elif isinstance(b, Para):
+            body.append(f"<p>{e(b.text).replace('`', '')}</p>")
+        elif isinstance(b, Table):
+            head = "".join(f"<th>{e(h)}</th>" for h in b.head)
+            rows = "".join("<tr>" + "".join(f"<td>{e(c)}</td>" for c in r) + "</tr>" for r in b.rows)
+            body.append(f"<h3>{e(b.title)}</h3><table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table>")
+        else:
+            data = base64.b64encode((Path(out_dir) / b.file).read_bytes()).decode("ascii")
+            body.append(f'<figure><img alt="{e(b.alt)}" src="data:image/png;base64,{data}"/>'
+                        f"<figcaption>{e(b.alt)}</figcaption></figure>")
+    style = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto}table{border-collapse:collapse;"
+             "margin-bottom:1em}td,th{border:1px solid #ccc;padding:2px 6px;font-size:13px}img{max-width:100%}")
+    return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>GraspTune evaluation report</title>"
+            f"<style>{style}</style></head><body>{''.join(body)}</body></html>")
+
+
+def write_report(out_dir: Path, summary: dict, config, html_report: bool = False) -> Path:
+    """Write ``report.md`` (and ``report.html`` when asked) with their PNGs into ``out_dir``."""
+    out_dir = Path(out_dir)
+    blocks = build_blocks(summary, config, out_dir)
     path = out_dir / "report.md"
-    path.write_text("\n".join(lines))
+    path.write_text(render_markdown(blocks))
+    if html_report:
+        (out_dir / "report.html").write_text(render_html(blocks, out_dir))
     return path

@@ -3,14 +3,19 @@
 A proposal source is any registered ``proposal`` component with
 ``propose_sim(world, scene, rng) -> list[GraspProposal]`` (best first). The runner screens the list with
 the world, takes the top admitted proposal, and hands that same proposal to every controller, each on a
-freshly reset world with the trial's seed. Rows go back to the parent, which appends them durably.
+freshly reset world with the trial's seed. A trial that already has rows (resumed with controllers
+missing) reuses the proposal recorded there instead of asking the generator again. Rows go back to the
+caller, which appends them durably. The same :class:`TrialWorker` serves local processes and Ray actors.
 """
 
 from __future__ import annotations
 
+import fnmatch
 import os
+import signal
 import time
 import traceback
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -18,9 +23,11 @@ import numpy as np
 from ..plugins import build_registry
 from ..refiner import Refiner
 from ..types import GraspProposal, Outcome
-from .plan import EvalConfig, Trial
+from .config import EvalConfig
+from .plan import Trial, bind
 
-_WORKER: "_Worker | None" = None  # one per process; built lazily in the worker
+_WORKER: "TrialWorker | None" = None  # one per local worker process
+PROPOSAL_INFO = ("n_proposals", "n_admitted", "top_to_object_m", "occlusion_achieved", "screen_reason")
 
 
 def build_component(registry, kind: str, name: str, config: EvalConfig):
@@ -30,25 +37,44 @@ def build_component(registry, kind: str, name: str, config: EvalConfig):
     return factory(config) if factory else cls()
 
 
-class _Worker:
-    def __init__(self, config: EvalConfig) -> None:
+class TrialWorker:
+    """One simulated world plus the run's generators and policies, built lazily and cached."""
+
+    def __init__(self, config: EvalConfig, run_dir: str) -> None:
         from ..sim import SimWorld  # imported here: MuJoCo and EGL start only in workers
 
-        self.config = config
-        registry = build_registry()
+        self.config, self.run_dir = config, Path(run_dir)
+        self.registry = build_registry()
         self.world = SimWorld(tactile_shape=tuple(config.tactile_shape), objects_dir=config.objects_dir,
                               grip_force_n=config.grip_force_n)
-        self.source = build_component(registry, "proposal", config.generator, config)
-        self.policies = {name: build_component(registry, "policy", name, config) for name in config.controllers}
+        self._sources: dict[str, Any] = {}
+        self._policies: dict[tuple[str, str | None], Any] = {}
+
+    def source(self, generator: str):
+        if generator not in self._sources:
+            self._sources[generator] = build_component(self.registry, "proposal", generator, self.config)
+        return self._sources[generator]
+
+    def policy(self, name: str, checkpoint: str | None):
+        key = (name, checkpoint)
+        if key not in self._policies:
+            cls = self.registry.get("policy", name)
+            if checkpoint is not None and not hasattr(cls, "from_eval_config"):
+                # a learned policy without the eval hook takes its checkpoint as first argument
+                # (GraspTunePolicy(checkpoint_path)); never fall back to a default checkpoint silently
+                self._policies[key] = cls(checkpoint)
+            else:
+                self._policies[key] = build_component(self.registry, "policy", name,
+                                                      self.config.with_checkpoint(checkpoint))
+        return self._policies[key]
 
     def propose(self, trial: Trial) -> tuple[GraspProposal | None, dict[str, Any]]:
         from ..sim import EpisodeSpec
 
         scene = self.world.reset(EpisodeSpec(category=trial.category, seed=trial.seed, occlusion=trial.occlusion))
         rng = np.random.default_rng(trial.seed)
-        proposals = list(self.source.propose_sim(self.world, scene, rng))
-        admitted, reasons = None, []
-        n_admitted = 0
+        proposals = list(self.source(trial.generator).propose_sim(self.world, scene, rng))
+        admitted, reasons, n_admitted = None, [], 0
         for p in proposals:
             verdict = self.world.screen(p)
             if verdict.admitted:
@@ -65,13 +91,55 @@ class _Worker:
         }
         return admitted, info
 
-    def execute(self, trial: Trial, controller: str, proposal: GraspProposal) -> Outcome:
+    def execute(self, trial: Trial, policy, proposal: GraspProposal) -> Outcome:
         from ..sim import EpisodeSpec
 
         self.world.reset(EpisodeSpec(category=trial.category, seed=trial.seed, occlusion=trial.occlusion))
-        refiner = Refiner(self.world.arm, self.world.tactile, self.policies[controller], self.world.camera,
+        refiner = Refiner(self.world.arm, self.world.tactile, policy, self.world.camera,
                           grip_force_n=self.config.grip_force_n, judge=self.world.judge_hold)
         return refiner.execute(proposal)
+
+    def run_trial(self, trial: Trial, controllers: list[str], recorded: dict | None = None) -> list[dict[str, Any]]:
+        """Run ``controllers`` on one trial; never raises (errors become rows with ``error: true``)."""
+        t0 = time.perf_counter()
+        try:
+            proposal, info = self._proposal(trial, recorded)
+        except Exception as exc:  # a generator crash fails this trial only
+            return [{**base_row(trial, c), "admitted": False, "stable_hold": False, "error": True,
+                     "reason": f"error in proposal: {exc!r}", "traceback": traceback.format_exc(limit=5)}
+                    for c in controllers]
+        bindings = bind(self.config, self.run_dir, trial.fold, trial.run_seed)
+        rows = [self._execute_row(trial, bindings[c], proposal, info) for c in controllers]
+        for r in rows:
+            r["trial_wall_s"] = time.perf_counter() - t0
+        return rows
+
+    def _proposal(self, trial: Trial, recorded: dict | None) -> tuple[GraspProposal | None, dict[str, Any]]:
+        if recorded is None:
+            return self.propose(trial)
+        info = {k: recorded.get(k) for k in PROPOSAL_INFO}
+        proposal = recorded.get("proposal")
+        return (GraspProposal(**proposal) if proposal else None), info
+
+    def _execute_row(self, trial: Trial, binding, proposal: GraspProposal | None, info: dict) -> dict[str, Any]:
+        row = {**base_row(trial, binding.label), **info, "admitted": proposal is not None}
+        if binding.checkpoint:
+            row["checkpoint"] = binding.checkpoint
+        if proposal is None:
+            row.update(stable_hold=False, reason=f"no admitted proposal ({info['screen_reason'] or 'none produced'})")
+            return row
+        row["proposal"] = proposal.to_json()
+        t1 = time.perf_counter()
+        try:
+            out = self.execute(trial, self.policy(binding.policy, binding.checkpoint), proposal)
+            row.update(stable_hold=out.stable_hold, reason=out.reason, phase=out.phase.value,
+                       refinement_steps=out.refinement_steps, final_close_trigger=out.final_close_trigger,
+                       post_close_ready=out.post_close_ready,
+                       final_residual=None if out.final_residual is None else [float(v) for v in out.final_residual])
+        except Exception as exc:  # a controller crash (or a missing checkpoint) fails this episode only
+            row.update(stable_hold=False, reason=f"error: {exc!r}", error=True, traceback=traceback.format_exc(limit=5))
+        row["wall_s"] = time.perf_counter() - t1
+        return row
 
 
 def _box_distance(point_m: np.ndarray, surface_m: np.ndarray) -> float:
@@ -80,47 +148,37 @@ def _box_distance(point_m: np.ndarray, surface_m: np.ndarray) -> float:
     return float(np.linalg.norm(np.maximum(np.maximum(lo - point_m, 0.0), point_m - hi)))
 
 
-def _init_worker(config_json: dict) -> None:
+def base_row(trial: Trial, controller: str) -> dict[str, Any]:
+    """The identifying fields every row of a trial carries."""
+    return {"generator": trial.generator, "category": trial.category, "occlusion": trial.occlusion,
+            "seed": trial.seed, "trial": trial.index, "controller": controller, "run_seed": trial.run_seed,
+            "fold": trial.fold}
+
+
+def crash_rows(trial: Trial, controllers: list[str], reason: str) -> list[dict[str, Any]]:
+    """Rows for a trial whose worker process died (segfault, kill): recorded as errors, never lost."""
+    return [{**base_row(trial, c), "admitted": False, "stable_hold": False, "error": True, "reason": reason}
+            for c in controllers]
+
+
+def init_worker(config_json: dict, run_dir: str) -> None:
+    """Process initializer: build this process's world (and die with the parent, see ``watch_parent``)."""
     global _WORKER
     os.environ.setdefault("MUJOCO_GL", "egl")
-    _WORKER = _Worker(EvalConfig.from_json(config_json))
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    _WORKER = TrialWorker(EvalConfig.from_json(config_json), run_dir)
 
 
-def _base_row(trial: Trial, controller: str) -> dict[str, Any]:
-    return {"generator": trial.generator, "category": trial.category, "occlusion": trial.occlusion,
-            "seed": trial.seed, "trial": trial.index, "controller": controller}
+def run_trial(trial: Trial, controllers: list[str], recorded: dict | None = None) -> list[dict[str, Any]]:
+    """Entry point for pool workers: run one trial in this process's world."""
+    assert _WORKER is not None, "call init_worker first"
+    _maybe_crash_for_tests(trial)
+    return _WORKER.run_trial(trial, controllers, recorded)
 
 
-def run_trial(trial: Trial, controllers: list[str]) -> list[dict[str, Any]]:
-    """Run ``controllers`` on one trial in this process; never raises (errors become rows)."""
-    assert _WORKER is not None, "call _init_worker first"
-    t0 = time.perf_counter()
-    try:
-        proposal, info = _WORKER.propose(trial)
-    except Exception as exc:  # a generator crash fails this trial only
-        err = f"error in proposal: {exc!r}"
-        return [{**_base_row(trial, c), "admitted": False, "stable_hold": False, "reason": err, "error": True,
-                 "traceback": traceback.format_exc(limit=5)} for c in controllers]
-    rows = []
-    for c in controllers:
-        row = {**_base_row(trial, c), **info, "admitted": proposal is not None}
-        if proposal is None:
-            row.update(stable_hold=False, reason=f"no admitted proposal ({info['screen_reason'] or 'none produced'})")
-            rows.append(row)
-            continue
-        row["proposal"] = proposal.to_json()
-        t1 = time.perf_counter()
-        try:
-            out = _WORKER.execute(trial, c, proposal)
-            row.update(stable_hold=out.stable_hold, reason=out.reason, phase=out.phase.value,
-                       refinement_steps=out.refinement_steps, final_close_trigger=out.final_close_trigger,
-                       post_close_ready=out.post_close_ready,
-                       final_residual=None if out.final_residual is None else [float(v) for v in out.final_residual])
-        except Exception as exc:
-            row.update(stable_hold=False, reason=f"error: {exc!r}", error=True,
-                       traceback=traceback.format_exc(limit=5))
-        row["wall_s"] = time.perf_counter() - t1
-        rows.append(row)
-    for r in rows:
-        r["trial_wall_s"] = time.perf_counter() - t0
-    return rows
+def _maybe_crash_for_tests(trial: Trial) -> None:
+    """``GRASPTUNE_TEST_CRASH=generator/category/index/run_seed`` (fnmatch pattern) segfaults this worker on
+    the matching trials: how the crash-tolerance tests produce a real hard crash."""
+    pattern = os.environ.get("GRASPTUNE_TEST_CRASH")
+    if pattern and fnmatch.fnmatchcase(f"{trial.generator}/{trial.category}/{trial.index}/{trial.run_seed}", pattern):
+        os.kill(os.getpid(), signal.SIGSEGV)

@@ -32,9 +32,9 @@ def test_refuses_other_run_keeps_unrelated_files(tmp_path):
 
 
 def test_seeds_are_stable_and_shared():
-    cfg = EvalConfig(classes=("apple", "pear"), occlusions=(0.0, 0.2), trials=3, seed=4)
+    cfg = EvalConfig(classes=("apple", "pear"), occlusions=(0.0, 0.2), trials=3, seeds=(4,))
     seeds = {(t.category, t.occlusion, t.index): t.seed for t in plan(cfg)}
-    cfg2 = EvalConfig(classes=("pear",), occlusions=(0.2,), trials=3, seed=4)
+    cfg2 = EvalConfig(classes=("pear",), occlusions=(0.2,), trials=3, seeds=(4,))
     for t in plan(cfg2):  # removing other classes does not change a trial's seed
         assert seeds[(t.category, t.occlusion, t.index)] == t.seed
     assert len(set(seeds.values())) == len(seeds)
@@ -46,5 +46,5 @@ def test_seeds_are_stable_and_shared():
                                            ({"noise_mm": -1}, "noise_mm"), ({"controllers": ()}, "controllers")])
 def test_config_validation(kwargs, field):
     with pytest.raises(InvalidInputError) as e:
-        EvalConfig(**kwargs)
+        EvalConfig(**{"classes": ("apple",), **kwargs})
     assert e.value.field == field

@@ -42,3 +42,58 @@ def test_breakdowns_present():
     s = summarize(data, ["raw"])
     assert set(s["per_class"]) == {"apple", "pear"} and set(s["per_occlusion"]) == {"0.0", "0.2"}
     assert s["per_class"]["pear"]["controllers"]["raw"]["rate"] == 1.0
+
+
+def trial_rows(controller, outcomes, **fields):
+    """One row per outcome, with the identifying fields a real run writes."""
+    base = {"generator": "vgn", "category": "apple", "occlusion": 0.0, "fold": "", "run_seed": 0}
+    return [{**base, **fields, "seed": i, "controller": controller, "admitted": True, "stable_hold": bool(o),
+             "reason": ""} for i, o in enumerate(outcomes)]
+
+
+def test_per_fold_gains_by_hand():
+    data = (trial_rows("raw", [1, 0, 0, 0], fold="A", category="lemon")
+            + trial_rows("grasptune", [1, 1, 1, 0], fold="A", category="lemon")
+            + trial_rows("raw", [1, 1, 0, 0, 0], fold="B", category="pear")
+            + trial_rows("grasptune", [1, 1, 0, 0, 0], fold="B", category="pear"))
+    s = summarize(data, ["raw", "grasptune"])
+    a = s["per_fold"]["A"]["comparisons"]["grasptune-vs-raw"]
+    assert a["diff"] == pytest.approx(0.75 - 0.25)
+    h = 1.96 * math.sqrt(0.75 * 0.25 / 4 + 0.25 * 0.75 / 4)
+    assert a["ci95"] == pytest.approx([0.5 - h, 0.5 + h], abs=1e-4)
+    assert s["per_fold"]["B"]["comparisons"]["grasptune-vs-raw"]["diff"] == 0.0
+    assert s["per_fold"]["A"]["classes"] == ["lemon"]
+    pooled = s["comparisons"]["grasptune-vs-raw"]  # aggregate over folds = pooled counts
+    assert pooled["diff"] == pytest.approx(5 / 9 - 3 / 9)
+
+
+def test_seed_mean_and_sample_std():
+    data = []
+    for seed, k in ((0, 3), (1, 1), (2, 2)):  # raw holds k of 4 per seed
+        data += trial_rows("raw", [1] * k + [0] * (4 - k), run_seed=seed)
+    s = summarize(data, ["raw"])
+    m = s["seeds"]["controllers"]["raw"]
+    assert m["values"] == [0.75, 0.25, 0.5] and m["mean"] == pytest.approx(0.5)
+    assert m["std"] == pytest.approx(0.25)  # sample std (n - 1) of 0.75, 0.25, 0.5
+    assert set(s["per_seed"]) == {"0", "1", "2"}
+
+
+def test_per_generator_has_its_own_occlusion_breakdown():
+    data = (trial_rows("raw", [1, 1], generator="vgn", occlusion=0.0) + trial_rows("raw", [0, 1], generator="vgn", occlusion=0.4)
+            + trial_rows("raw", [0, 0], generator="antipodal", occlusion=0.4))
+    s = summarize(data, ["raw"])
+    assert s["per_generator"]["vgn"]["per_occlusion"]["0.4"]["controllers"]["raw"]["rate"] == 0.5
+    assert s["per_generator"]["antipodal"]["controllers"]["raw"]["n"] == 2
+    assert s["per_occlusion"]["0.4"]["controllers"]["raw"]["successes"] == 1
+    assert "per_fold" not in s and "seeds" not in s
+
+
+def test_comparison_pairs():
+    from grasptune_sdk.bench.summary import comparison_pairs
+
+    assert comparison_pairs(["raw", "scripted", "grasptune"]) == [
+        ("scripted", "raw"), ("grasptune", "raw"), ("grasptune", "scripted")]
+    many = ["raw", "grasptune:full", "grasptune:no-tactile", "grasptune:bc-ppo", "grasptune:no-semantic"]
+    pairs = comparison_pairs(many)
+    assert ("grasptune:no-tactile", "raw") in pairs and ("grasptune:no-tactile", "grasptune:full") in pairs
+    assert ("grasptune:full", "grasptune:full") not in pairs and len(pairs) == 4 + 3

@@ -14,15 +14,15 @@ SMALL = ["eval", "--generator", "oracle", "--controllers", "raw,scripted", "--cl
          "--trials", "2", "--noise-mm", "6", "--tactile-res", "100x175", "--seed", "3"]
 
 
-def run(args, **kw):
-    env = dict(os.environ, OMP_NUM_THREADS="1")
+def run(args, env=None, **kw):
+    env = env or dict(os.environ, OMP_NUM_THREADS="1")
     return subprocess.run(CMD + args, capture_output=True, text=True, env=env, timeout=600, **kw)
 
 
 def outcomes(path):
     rows = [json.loads(l) for l in open(path)]
-    return {(r["category"], r["occlusion"], r["seed"], r["controller"]): (r["stable_hold"], r.get("refinement_steps"))
-            for r in rows}
+    return {(r["generator"], r["category"], r["occlusion"], r["seed"], r["controller"]):
+            (r["stable_hold"], r.get("refinement_steps"), r["reason"]) for r in rows}
 
 
 def test_json_is_one_document_and_files_written(tmp_path):
@@ -52,6 +52,8 @@ def test_json_is_one_document_and_files_written(tmp_path):
 @pytest.mark.parametrize("args, fragment", [
     (["--classes", "nosuch"], "classes"), (["--occlusion", "2"], "occlusion"), (["--trials", "0"], "trials"),
     (["--controllers", "raw,nosuch"], "no policy named 'nosuch'"), (["--tactile-res", "64x64"], "tactile_shape"),
+    (["--protocol", "nosuch"], "protocol"), (["--preset", "huge"], "preset"), (["--seeds", "0,0"], "seeds"),
+    (["--generator", "graspnet"], "propose_sim"), (["--protocol", "heldout", "--folds", "E"], "folds"),
 ])
 def test_bad_input_is_one_line(tmp_path, args, fragment):
     res = run(["eval", "--out", str(tmp_path)] + args)
@@ -78,3 +80,81 @@ def test_kill_then_resume_equals_uninterrupted(tmp_path):
     assert res.returncode == 0, res.stderr
     assert outcomes(results) == outcomes(ref / "results.jsonl")
     assert results.read_text().count("\n") == 8
+
+
+def test_several_generators_and_seeds_in_one_run(tmp_path):
+    args = ["eval", "--generator", "oracle,antipodal", "--controllers", "raw,scripted", "--classes", "golf_ball",
+            "--trials", "1", "--occlusion", "0,0.2", "--seeds", "0,1", "--noise-mm", "6", "--tactile-res", "100x175",
+            "--workers", "0", "--out", str(tmp_path), "--html", "--json"]
+    res = run(args)
+    assert res.returncode == 0, res.stderr
+    s = json.loads(res.stdout)
+    assert set(s["per_generator"]) == {"oracle", "antipodal"} and set(s["per_seed"]) == {"0", "1"}
+    assert s["per_generator"]["antipodal"]["controllers"]["raw"]["n"] == 4  # 2 levels x 2 seeds
+    assert set(s["per_generator"]["oracle"]["per_occlusion"]) == {"0.0", "0.2"}
+    rows = [json.loads(l) for l in (tmp_path / "results.jsonl").read_text().splitlines()]
+    assert len(rows) == 2 * 2 * 2 * 2
+    props = {}
+    for r in rows:  # one proposal per (generator, trial), shared by both controllers
+        props.setdefault((r["generator"], r["run_seed"], r["occlusion"]), set()).add(json.dumps(r.get("proposal")))
+    assert all(len(p) == 1 for p in props.values())
+    scenes = {(r["run_seed"], r["occlusion"]): set() for r in rows}
+    for r in rows:
+        scenes[(r["run_seed"], r["occlusion"])].add(r["seed"])
+    assert all(len(v) == 1 for v in scenes.values())  # both generators on the same episode seed
+    assert "Table I" in (tmp_path / "report.md").read_text() and (tmp_path / "report.html").exists()
+    assert "estimated" in res.stderr
+    # the report is rebuilt from results.jsonl on resume, even with nothing left to run
+    (tmp_path / "report.md").unlink()
+    res = run(["eval", "--resume", str(tmp_path), "--json"])
+    assert res.returncode == 0 and json.loads(res.stdout)["comparisons"] == s["comparisons"]
+    assert (tmp_path / "report.md").exists()
+
+
+@pytest.mark.slow
+def test_hard_worker_crash_is_recorded_and_the_run_goes_on(tmp_path):
+    env = {"GRASPTUNE_TEST_CRASH": "oracle/lemon/0/*"}
+    res = run(SMALL + ["--workers", "2", "--out", str(tmp_path)], env=dict(os.environ, OMP_NUM_THREADS="1", **env))
+    assert res.returncode == 0, res.stderr
+    assert "worker process died" in res.stderr
+    rows = [json.loads(l) for l in (tmp_path / "results.jsonl").read_text().splitlines()]
+    assert len(rows) == 8 and len({(r["category"], r["trial"], r["controller"]) for r in rows}) == 8
+    crashed = [r for r in rows if r.get("error")]
+    assert {(r["category"], r["trial"]) for r in crashed} == {("lemon", 0)}
+    assert all("SIGSEGV" in r["reason"] for r in crashed)
+    assert json.loads((tmp_path / "summary.json").read_text())["proposals"]["errors"] == 2
+
+
+@pytest.mark.slow
+def test_ray_local_cluster_gives_the_local_outcomes(tmp_path):
+    pytest.importorskip("ray")
+    args = ["--generator", "oracle,antipodal", "--classes", "golf_ball,lemon", "--trials", "1", "--noise-mm", "8",
+            "--tactile-res", "100x175"]
+    assert run(["eval", *args, "--workers", "2", "--out", str(tmp_path / "local")]).returncode == 0
+    res = run(["eval", *args, "--ray", "local", "--workers", "2", "--out", str(tmp_path / "ray")])
+    assert res.returncode == 0, res.stderr
+    a, b = outcomes(tmp_path / "local" / "results.jsonl"), outcomes(tmp_path / "ray" / "results.jsonl")
+    assert len(a) == 8 and a == b
+
+
+@pytest.mark.slow
+def test_heldout_smoke_trains_per_fold_and_resumes_without_retraining(tmp_path):
+    out = tmp_path / "ho"
+    args = ["eval", "--protocol", "heldout", "--preset", "smoke", "--folds", "A,C", "--tactile-res", "100x175",
+            "--workers", "2", "--out", str(out), "--json"]
+    res = run(args)
+    assert res.returncode == 0, res.stderr
+    s = json.loads(res.stdout)
+    assert set(s["per_fold"]) == {"A", "C"} and s["per_fold"]["A"]["classes"] == ["lemon"]
+    assert s["controllers"]["grasptune"]["n"] == s["controllers"]["raw"]["n"] > 0
+    assert s["proposals"]["errors"] == 0 and "GraspNet" in " ".join(s["run"]["notes"])
+    rows = [json.loads(l) for l in (out / "results.jsonl").read_text().splitlines()]
+    assert {r["checkpoint"] for r in rows if r["controller"] == "grasptune"} == {
+        str(out.resolve() / "train" / f"fold_{f}" / "seed_0" / "policy.pt") for f in "AC"}
+    manifest = json.loads((out / "demos" / "manifest.json").read_text())["collection"]
+    assert len(manifest["classes"]) == 20  # one store over every class; the folds exclude theirs in training
+    report = (out / "report.md").read_text()
+    assert "Table II" in report and (out / "heldout_folds.png").exists()
+    res = run(["eval", "--resume", str(out)])
+    assert res.returncode == 0 and "training" not in res.stderr and "0 trials" in res.stderr
+    assert (out / "results.jsonl").read_text().count("\n") == len(rows)
