@@ -54,40 +54,34 @@ def _evaluate(points: np.ndarray, centre: np.ndarray, R: np.ndarray, g: GripperS
     return float(width), float(shift)
 
 
+def _best(points: np.ndarray, centre: np.ndarray, axes, g: GripperSpec, kind: str) -> OracleGrasp | None:
+    """The narrowest feasible grasp among ``axes`` (an iterable of (approach, closing) pairs) at ``centre``."""
+    best: OracleGrasp | None = None
+    for approach, closing in axes:
+        T = pose_from_axes(approach, closing, centre)
+        res = _evaluate(points, centre, T[:3, :3], g)
+        if res is None or (best is not None and res[0] >= best.width_m - 1e-4):
+            continue
+        width, shift = res
+        T[:3, 3] = centre + closing * shift
+        best = OracleGrasp(T, width, kind)
+    return best
+
+
 def _top_down(points: np.ndarray, com: np.ndarray, table_z: float, g: GripperSpec) -> OracleGrasp | None:
     top = points[:, 2].max()
     z_pad = max(com[2], table_z + g.pad_offset_m + TIP_CLEARANCE_M,
                 top - (g.palm_to_pad_centre_m - PALM_CLEARANCE_M))
-    centre = np.array([com[0], com[1], z_pad])
-    best: OracleGrasp | None = None
     approach = np.array([0.0, 0.0, -1.0])
-    for yaw in np.deg2rad(np.arange(0.0, 180.0, 2.0)):
-        closing = np.array([math.cos(yaw), math.sin(yaw), 0.0])
-        T = pose_from_axes(approach, closing, centre)
-        res = _evaluate(points, centre, T[:3, :3], g)
-        if res is None or (best is not None and res[0] >= best.width_m - 1e-4):
-            continue
-        width, shift = res
-        T[:3, 3] = centre + closing * shift
-        best = OracleGrasp(T, width, "top-down")
-    return best
+    axes = ((approach, np.array([math.cos(y), math.sin(y), 0.0])) for y in np.deg2rad(np.arange(0.0, 180.0, 2.0)))
+    return _best(points, np.array([com[0], com[1], z_pad]), axes, g, "top-down")
 
 
 def _side(points: np.ndarray, com: np.ndarray, table_z: float, g: GripperSpec) -> OracleGrasp | None:
     z_pad = max(com[2], table_z + FINGER_HALF_WIDTH_M + TIP_CLEARANCE_M)
-    centre = np.array([com[0], com[1], z_pad])
-    best: OracleGrasp | None = None
-    for heading in np.deg2rad(np.arange(0.0, 360.0, 15.0)):
-        approach = np.array([math.cos(heading), math.sin(heading), 0.0])
-        closing = np.array([-math.sin(heading), math.cos(heading), 0.0])
-        T = pose_from_axes(approach, closing, centre)
-        res = _evaluate(points, centre, T[:3, :3], g)
-        if res is None or (best is not None and res[0] >= best.width_m - 1e-4):
-            continue
-        width, shift = res
-        T[:3, 3] = centre + closing * shift
-        best = OracleGrasp(T, width, "side")
-    return best
+    axes = ((np.array([math.cos(h), math.sin(h), 0.0]), np.array([-math.sin(h), math.cos(h), 0.0]))
+            for h in np.deg2rad(np.arange(0.0, 360.0, 15.0)))
+    return _best(points, np.array([com[0], com[1], z_pad]), axes, g, "side")
 
 
 def oracle_grasp(points_base: np.ndarray, com_base: np.ndarray, table_z: float = 0.0,
