@@ -36,11 +36,6 @@ HOW_TO_TRAIN = (
 class _ActorMean(nn.Module):
     """encoder + actor mean as one module (one trace, one call)."""
 
-    @classmethod
-    def from_eval_config(cls, config) -> "GraspTunePolicy":
-        """Built by ``grasptune eval``: its ``--checkpoint`` (or the shipped default)."""
-        return cls(getattr(config, "checkpoint", None))
-
     def __init__(self, encoder: nn.Module, actor: nn.Module) -> None:
         super().__init__()
         self.encoder, self.actor = encoder, actor
@@ -55,6 +50,11 @@ class GraspTunePolicy:
     name: ClassVar[str] = "grasptune"
     refines: ClassVar[bool] = True
     requires: ClassVar[tuple[str, ...]] = ("torch",)
+
+    @classmethod
+    def from_eval_config(cls, config) -> "GraspTunePolicy":
+        """Built by ``grasptune eval``: its ``--checkpoint`` (or the shipped default)."""
+        return cls(getattr(config, "checkpoint", None))
 
     def __init__(self, checkpoint_path: str | os.PathLike[str] | None = None, *, num_threads: int | None = 1,
                  jit: bool = False, ddim_steps: int | None = None, seed: int = 0) -> None:
