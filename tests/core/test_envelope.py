@@ -89,7 +89,7 @@ def test_envelope_saturates_and_reports():
 def test_ur_norm_limit():
     arm = RecordingArm(UR_SCALE)
     out = Envelope(arm, PROPOSAL).refine([1, 1, 1, 1])
-    assert math.isclose(np.linalg.norm(out.delta[:3]), 0.003) or np.linalg.norm(out.delta[:3]) < 0.003
+    assert math.isclose(np.linalg.norm(out.delta[:3]), 0.003)  # 2.5 mm on three axes is 4.3 mm: clipped to 3
     assert "translation norm limit" in out.reasons
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from typing import ClassVar, Protocol, runtime_checkable
 
@@ -34,3 +35,31 @@ class ParallelGripper(Protocol):
     def status(self) -> GripperStatus: ...
 
     def close(self) -> None: ...
+
+
+class GripperBase:
+    """Shared behaviour of the built-in grippers: waiting for the fingers to stop, and the context manager.
+
+    Subclasses implement ``status()`` and an idempotent ``close()``.
+    """
+
+    def status(self) -> GripperStatus:  # pragma: no cover - provided by subclasses
+        raise NotImplementedError
+
+    def close(self) -> None:  # pragma: no cover - provided by subclasses
+        raise NotImplementedError
+
+    def wait_until_stopped(self, timeout_s: float = 5.0) -> GripperStatus:
+        """Block until the fingers stop (at the target or on an object), or ``timeout_s`` passes."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            s = self.status()
+            if not s.moving or time.monotonic() > deadline:
+                return s
+            time.sleep(0.01)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -20,7 +20,7 @@ from typing import Any, ClassVar
 from grasptune_sdk.errors import HardwareError, InvalidInputError, MissingDependencyError
 from grasptune_sdk.types import BUILTIN_GRIPPER, GripperSpec
 
-from .base import GripperStatus
+from .base import GripperBase, GripperStatus
 from .calibration import JODELL_DEFAULT, GripperCalibration
 from .robotiq import load_calibration
 
@@ -55,7 +55,7 @@ def _client_class() -> Any:
     return ModbusSerialClient
 
 
-class JodellGripper:
+class JodellGripper(GripperBase):
     """A Jodell gripper as Modbus slave ``slave_id`` on serial ``port``; activates on construction."""
 
     name: ClassVar[str] = "jodell"
@@ -148,22 +148,9 @@ class JodellGripper:
                              object_detected=obj in (OBJ_BLOCKED_OPENING, OBJ_BLOCKED_CLOSING),
                              fault=None if fault == 0 else f"fault code 0x{fault:02X} (see the Jodell manual)")
 
-    def wait_until_stopped(self, timeout_s: float = 5.0) -> GripperStatus:
-        deadline = time.monotonic() + timeout_s
-        while True:
-            s = self.status()
-            if not s.moving or time.monotonic() > deadline:
-                return s
-            time.sleep(0.01)
 
     def close(self) -> None:
         """Close the serial port (safe twice); the fingers keep their last command."""
         client, self._client = getattr(self, "_client", None), None
         if client is not None:
             client.close()
-
-    def __enter__(self) -> "JodellGripper":
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()

@@ -18,7 +18,7 @@ from typing import ClassVar
 from grasptune_sdk.errors import HardwareError, InvalidInputError
 from grasptune_sdk.types import BUILTIN_GRIPPER, GripperSpec
 
-from .base import GripperStatus
+from .base import GripperBase, GripperStatus
 from .calibration import ROBOTIQ_2F85, GripperCalibration
 
 FAULTS = {0x05: "action delayed (activate first)", 0x07: "activation bit not set", 0x08: "over temperature",
@@ -38,7 +38,7 @@ def load_calibration(calibration: GripperCalibration | str | Path | None, defaul
     return GripperCalibration.from_json(calibration)
 
 
-class RobotiqGripper:
+class RobotiqGripper(GripperBase):
     """A 2F-85 on ``host:port``. Connects and (unless already active) activates on construction."""
 
     name: ClassVar[str] = "robotiq"
@@ -131,14 +131,6 @@ class RobotiqGripper:
                              object_detected=obj in (OBJ_CONTACT_OPENING, OBJ_CONTACT_CLOSING),
                              fault=None if flt == 0 else self._fault_text(flt))
 
-    def wait_until_stopped(self, timeout_s: float = 5.0) -> GripperStatus:
-        """Block until the fingers stop (at the target or on an object)."""
-        deadline = time.monotonic() + timeout_s
-        while True:
-            s = self.status()
-            if not s.moving or time.monotonic() > deadline:
-                return s
-            time.sleep(0.01)
 
     @staticmethod
     def _fault_text(code: int) -> str:
@@ -149,9 +141,3 @@ class RobotiqGripper:
         sock, self._sock = getattr(self, "_sock", None), None
         if sock is not None:
             sock.close()
-
-    def __enter__(self) -> "RobotiqGripper":
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
