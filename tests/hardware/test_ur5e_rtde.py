@@ -10,6 +10,7 @@ import pytest
 from grasptune_sdk.errors import HardwareError, InvalidInputError
 from grasptune_sdk.geometry import pose_from_ur, pose_to_ur, translation
 from grasptune_sdk.protocols import ArmBackend
+from grasptune_plugins.arms.ur_motion import ARRIVED_M, ARRIVED_RAD, pose_error
 from grasptune_plugins.arms.ur_servo import ServoLimits
 
 FAST = ServoLimits(speed_m_s=0.05, accel_m_s2=0.5)  # quicker than the paper's limits, for short tests
@@ -91,7 +92,11 @@ def test_move_free_arrives_and_bounds_its_time(shared_ur, make_arm):
     t0 = time.monotonic()
     arm.move_free(target)
     assert time.monotonic() - t0 < 1.0
-    np.testing.assert_allclose(arm.state().tcp_pose_base, target, atol=1e-6)
+    # The controller holds the exact target; the receive interface may lag it by one RTDE cycle on a loaded
+    # machine, so the client-side pose is checked against the arrival tolerance move_free promises.
+    np.testing.assert_allclose(pose_from_ur(ur.get_state("actual_TCP_pose")), target, atol=1e-9)
+    dp_m, dr_rad = pose_error(arm.state().tcp_pose_base, target)
+    assert dp_m <= ARRIVED_M and dr_rad <= ARRIVED_RAD
     (cmd,) = [c for c in ur.commands() if c.name == "moveL"]
     assert cmd.doubles[6:8] == (0.1, 0.25) and cmd.ints == (1,)
     arm.close()  # one control client at a time, as on a real controller (inputs would be IN_USE)
