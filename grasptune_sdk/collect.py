@@ -29,7 +29,7 @@ class CollectConfig:
     classes: tuple[str, ...]
     per_class: int = 20
     seed: int = 0
-    noise_mm_max: float = 12.0
+    noise_mm_max: float = 20.0  # beyond the pad overlap (10 mm), so demos include pre-contact depth centring
     noise_deg_max: float = 10.0
     tactile_shape: tuple[int, int] = (200, 350)
     grip_force_n: float = 10.0

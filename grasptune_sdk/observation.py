@@ -52,6 +52,7 @@ class Observation:
     features: ContactFeatures  # the same contact features, typed, for rule-based controllers
     closure: ClosureDecision
     step: int
+    opening_m: float = float("nan")  # commanded finger opening (metres), for depth cues (depth_cues.py)
 
 
 def resize_map(map_m: np.ndarray, shape: tuple[int, int] = POLICY_GRID) -> np.ndarray:
@@ -99,4 +100,5 @@ class ObservationBuilder:
                           decision.forward_scale], dtype=np.float32)
         self._history.append(entry)
         depth = np.nan_to_num(resize_map(depth_m), nan=0.0, posinf=0.0, neginf=0.0)
-        return Observation(depth, resize_map(left_m), resize_map(right_m), state, history, f, decision, step)
+        return Observation(depth, resize_map(left_m), resize_map(right_m), state, history, f, decision, step,
+                           float(opening_m))

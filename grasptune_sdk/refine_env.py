@@ -32,7 +32,7 @@ class _ExternalActions:
 class RefineEnv:
     """Episodes on a :class:`~grasptune_sdk.sim.SimWorld` for the Stage III PPO trainer."""
 
-    def __init__(self, world, classes: tuple[str, ...], seed: int = 0, noise_mm_max: float = 12.0,
+    def __init__(self, world, classes: tuple[str, ...], seed: int = 0, noise_mm_max: float = 20.0,
                  noise_deg_max: float = 10.0, grip_force_n: float = 10.0) -> None:
         self.world = world
         self.classes = tuple(classes)

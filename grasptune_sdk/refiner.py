@@ -111,6 +111,7 @@ class Refiner:
             self._phase = Phase.REFINE
             self.done = not self.policy.refines
             if not self.done:
+                self._unwind_fingers()
                 self._pending = self._observe()
                 self.done = self._pending.closure.final_close
                 self._trigger = self._pending.closure.trigger
@@ -134,6 +135,24 @@ class Refiner:
         for k in range(1, n + 1):
             self.envelope.scripted(proposal.pose @ translation(0.0, 0.0, -self.timing.pregrasp_back_m * (1 - k / n)))
             self._sync_checked()
+
+    @property
+    def opening_command_m(self) -> float:
+        """The finger opening (metres) the closure schedule last commanded."""
+        return float(getattr(self, "_opening_cmd_m", float("nan")))
+
+    def _unwind_fingers(self) -> None:
+        """Start the closure schedule from where the fingers are when the approach left them wider than commanded.
+
+        A proposal that is off laterally can land a finger on the object's side during the approach, which
+        holds it open against its force-limited servo. Closing on from the old command would leave that finger
+        preloaded: the moment refinement relieves the contact it snaps shut and flings a light object (seen
+        with balls at 25 mm proposal error). Refinement needs the schedule to own the closing speed.
+        """
+        measured_m = float(self.arm.state().finger_width_m)
+        if measured_m > self._opening_cmd_m:
+            self._opening_cmd_m = min(measured_m, self.arm.gripper_spec.max_opening_m)
+            self.arm.command_fingers(self._opening_cmd_m, self.grip_force_n)
 
     # ------------------------------------------------------------------ refinement ticks
     def _observe(self) -> Observation:

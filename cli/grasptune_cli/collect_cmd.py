@@ -21,7 +21,7 @@ def collect(
     classes: str = typer.Option("all", help="'all' or comma-separated categories."),
     per_class: int = typer.Option(20, help="Kept trajectories per class (paper: 20)."),
     seed: int = typer.Option(0, help="Base seed."),
-    noise_mm_max: float = typer.Option(12.0, help="Largest oracle lateral offset (mm), drawn uniformly."),
+    noise_mm_max: float = typer.Option(20.0, help="Largest oracle lateral offset (mm), drawn uniformly."),
     noise_deg_max: float = typer.Option(10.0, help="Largest oracle yaw error (deg), drawn uniformly."),
     workers: int = typer.Option(1, help="Worker processes (whole classes each)."),
     tactile_res: str = typer.Option("200x350", help="200x350 or 100x175."),

@@ -8,6 +8,9 @@ Rules, all on policy-visible contact features (TCP frame; the left finger is at 
 * pad width axis ``x``: move toward the contact centroid, keeping the contact on the pads;
 * yaw: with both fingers in contact at different pad rows (a flat face touched at its corners), turn
   toward face alignment;
+* before any contact: move ``x`` and ``y`` toward the centroid of what the local depth image shows between
+  the open fingers (depth_cues.py), so a proposal that is off by more than the pad overlap still meets the
+  object on both pads;
 * approach ``z``: advance while the closure schedule allows forward motion (its forward-scale cue);
 * strong unilateral contact freezes forward motion and only relieves the loaded finger.
 
@@ -21,6 +24,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from ..depth_cues import LocalDepthCamera, object_between_fingers
 from ..observation import Observation
 from ..protocols import PolicyOutput
 from ..types import GraspProposal
@@ -37,6 +41,9 @@ class ScriptedConfig:
     yaw_gain: float = 0.6  # u_yaw per unit of right-minus-left centroid row difference
     forward: float = 0.5  # u_z times the forward-scale cue
     deadband: float = 0.15  # ignore centroid offsets below this (pad-normalised)
+    depth_gain_per_m: float = 250.0  # pre-contact u_x, u_y per metre of depth-centroid offset (4 mm -> 1)
+    depth_deadband_m: float = 0.0015
+    depth_max: float = 0.6  # |u| cap for depth centring (0.9 mm per tick at the simulation scale)
 
 
 class ScriptedController:
@@ -45,8 +52,9 @@ class ScriptedController:
     name: ClassVar[str] = "scripted"
     refines: ClassVar[bool] = True
 
-    def __init__(self, config: ScriptedConfig | None = None) -> None:
+    def __init__(self, config: ScriptedConfig | None = None, camera: LocalDepthCamera | None = None) -> None:
         self.config = config or ScriptedConfig()
+        self.camera = camera or LocalDepthCamera()
 
     def reset(self, proposal: GraspProposal) -> None:
         pass
@@ -72,7 +80,23 @@ class ScriptedController:
                 diff = f.right.centroid_row - f.left.centroid_row
                 if abs(diff) > c.deadband:
                     u[3] = c.yaw_gain * (diff - np.sign(diff) * c.deadband)
+        else:
+            u[0], u[1] = self._depth_centring(obs)
         u[2] = c.forward * d.forward_scale
         u = np.clip(u, -1.0, 1.0)
         cue = np.array([*u, d.close_cue, d.forward_scale, float(d.freeze), float(d.strong_unilateral)])
         return PolicyOutput(u, cue)
+
+    def _depth_centring(self, obs: Observation) -> tuple[float, float]:
+        """(u_x, u_y) toward the object seen between the open fingers; zeros when nothing is seen."""
+        c = self.config
+        if not np.isfinite(obs.opening_m):
+            return 0.0, 0.0
+        target = object_between_fingers(obs.depth_m, obs.opening_m, self.camera)
+        if target is None:
+            return 0.0, 0.0
+        out = []
+        for offset_m in (target.x_m, target.y_m):
+            excess = abs(offset_m) - c.depth_deadband_m
+            out.append(float(np.sign(offset_m) * min(c.depth_max, c.depth_gain_per_m * excess)) if excess > 0 else 0.0)
+        return out[0], out[1]

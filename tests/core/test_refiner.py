@@ -134,3 +134,23 @@ def test_bad_proposal_and_force_rejected_before_motion(world):
     with pytest.raises(InvalidInputError, match="width_m"):
         Refiner(world.arm, world.tactile, RawController()).execute(wide)
     np.testing.assert_allclose(world.arm.state().tcp_pose_base, before)
+
+
+def test_refinement_starts_from_a_finger_the_approach_wedged_open():
+    # A 25 mm / 15 deg oracle error that lands the left finger on a tennis ball's side during the approach:
+    # the ball holds that finger ~22 mm wider than commanded. The schedule must start from where the fingers
+    # are, or relieving the contact snaps the finger shut and flings the ball.
+    with SimWorld(tactile_shape=(100, 175)) as w:
+        w.reset(EpisodeSpec(category="tennis_ball", seed=1794249359))
+        c, s = 0.25881904510252074, 0.9659258262890683
+        pose = np.array([[c, s, 0.0, 0.0009482222269404927], [s, -c, 0.0, 0.01774584439789111],
+                         [0.0, 0.0, -1.0, 0.033132818160494557], [0.0, 0.0, 0.0, 1.0]])
+        p = GraspProposal(pose, 0.06699657351511648)
+        r = Refiner(w.arm, w.tactile, ScriptedController(), w.camera, judge=w.judge_hold)
+        obs = r.begin(p)
+        assert obs is not None and obs.features.left.area_px > 0  # the finger touches the ball at once
+        assert obs.opening_m > p.width_m + 0.010 + 0.005  # held open beyond the pre-grasp command
+        assert r.opening_command_m == pytest.approx(obs.opening_m, abs=1e-3)
+        while not r.done:
+            r.step()
+        r.finish()
