@@ -83,6 +83,8 @@ def eval_command(
     tactile_res: str = typer.Option("200x350", help="Simulated tactile resolution: 200x350 or 100x175."),
     objects: Optional[Path] = typer.Option(None, help="Folder of <category>.obj/.stl meshes replacing the catalogue."),
     grip_force: float = typer.Option(10.0, help="Grip force limit (N)."),
+    episode_timeout: float = typer.Option(300.0, help="Seconds one controller's episode may take before it is "
+                                          "recorded as an error and the run goes on (0 = no limit)."),
     weights: Optional[str] = typer.Option(None, help="Generator weights (file or models folder)."),
     checkpoint: Optional[str] = typer.Option(None, help="Policy checkpoint for the 'grasptune' controller (main "
                                              "protocol; '{seed}' in it is replaced by each base seed)."),
@@ -117,6 +119,7 @@ def eval_command(
             config = _build(out, protocol, preset, generator, controllers, classes, occlusion, trials, seed, seeds,
                             folds, ablations, train_preset, data, objects_dir, noise_mm=noise_mm, noise_deg=noise_deg,
                             tactile_shape=_shape(tactile_res), grip_force_n=grip_force, weights=weights,
+                            episode_timeout_s=episode_timeout,
                             checkpoint=str(Path(checkpoint).resolve()) if checkpoint else None)
             _check_components(config)
             store = ResultsStore(out)

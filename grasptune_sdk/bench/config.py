@@ -60,6 +60,7 @@ class EvalConfig:
     objects_dir: str | None = None
     weights: str | None = None
     checkpoint: str | None = None
+    episode_timeout_s: float = 300.0  # one controller's episode; a hung one becomes an error row (0 = off)
     protocol: str = "main"
     preset: str | None = None
     folds: dict[str, tuple[str, ...]] = field(default_factory=dict)
@@ -100,6 +101,8 @@ class EvalConfig:
             raise InvalidInputError("noise_mm", self.noise_mm, "[0, 50] millimetres")
         if self.noise_deg < 0 or self.noise_deg > 90:
             raise InvalidInputError("noise_deg", self.noise_deg, "[0, 90] degrees")
+        if not (self.episode_timeout_s == 0 or 1.0 <= self.episode_timeout_s <= 86400.0):
+            raise InvalidInputError("episode_timeout_s", self.episode_timeout_s, "0 (off) or [1, 86400] seconds")
         if tuple(self.tactile_shape) not in TACTILE_SHAPES:
             raise InvalidInputError("tactile_shape", self.tactile_shape, "(200, 350) or (100, 175)")
 

@@ -10,9 +10,11 @@ caller, which appends them durably. The same :class:`TrialWorker` serves local p
 
 from __future__ import annotations
 
+import contextlib
 import fnmatch
 import os
 import signal
+import threading
 import time
 import traceback
 from pathlib import Path
@@ -131,7 +133,8 @@ class TrialWorker:
         row["proposal"] = proposal.to_json()
         t1 = time.perf_counter()
         try:
-            out = self.execute(trial, self.policy(binding.policy, binding.checkpoint), proposal)
+            with episode_deadline(self.config.episode_timeout_s):
+                out = self.execute(trial, self.policy(binding.policy, binding.checkpoint), proposal)
             row.update(stable_hold=out.stable_hold, reason=out.reason, phase=out.phase.value,
                        refinement_steps=out.refinement_steps, final_close_trigger=out.final_close_trigger,
                        post_close_ready=out.post_close_ready,
@@ -140,6 +143,35 @@ class TrialWorker:
             row.update(stable_hold=False, reason=f"error: {exc!r}", error=True, traceback=traceback.format_exc(limit=5))
         row["wall_s"] = time.perf_counter() - t1
         return row
+
+
+class EpisodeTimeout(Exception):
+    """An episode ran past ``EvalConfig.episode_timeout_s`` (a hung policy or generator-side loop)."""
+
+
+@contextlib.contextmanager
+def episode_deadline(seconds: float):
+    """Raise :class:`EpisodeTimeout` inside the block after ``seconds`` of wall time (0: no deadline).
+
+    Uses SIGALRM, so it works in a worker's main thread (process pools, Ray actors' default executor) and is
+    skipped elsewhere. The handler runs between Python bytecodes: a loop in Python code is interrupted, a
+    single native call that never returns is not (the pool's crash handling covers a worker that dies).
+    """
+    usable = seconds > 0 and hasattr(signal, "SIGALRM") and threading.current_thread() is threading.main_thread()
+    if not usable:
+        yield
+        return
+
+    def on_alarm(signum, frame):
+        raise EpisodeTimeout(f"episode ran past {seconds:g} s (episode_timeout_s)")
+
+    previous = signal.signal(signal.SIGALRM, on_alarm)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+        signal.signal(signal.SIGALRM, previous)
 
 
 def _box_distance(point_m: np.ndarray, surface_m: np.ndarray) -> float:
