@@ -16,11 +16,20 @@ class ExecutionTiming:
 
     pregrasp_back_m: float = 0.05
     approach_s: float = 0.3
-    opening_margin_m: float = 0.010  # pre-grasp opening = proposal width + this margin (clipped to the gripper)
+    # None: approach fully open. A narrow pre-grasp opening (width + 10 mm was tried) lands a finger on the
+    # object whenever the lateral error exceeds half the margin: the screen must then reject the proposal
+    # (oracle 18 mm: 16 of 100 admitted) or the approach pushes the object (docs/results.md).
+    opening_margin_m: float | None = None
     final_close_s: float = 0.5
     lift_m: float = 0.10
     lift_s: float = 1.0
     hold_s: float = 3.0
+
+    def approach_opening_m(self, width_m: float, max_opening_m: float) -> float:
+        """The finger opening (metres) for the pre-grasp and approach of a proposal ``width_m`` wide."""
+        if self.opening_margin_m is None:
+            return float(max_opening_m)
+        return float(min(width_m + self.opening_margin_m, max_opening_m))
 
 
 def default_judge(arm, min_width_m: float = 0.002) -> tuple[bool, str]:

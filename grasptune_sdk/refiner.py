@@ -103,7 +103,7 @@ class Refiner:
         self.schedule = ClosureSchedule(self.closure_cfg)
         self.builder = ObservationBuilder(self.arm.gripper_spec.max_opening_m, self.closure_cfg, self.bounds)
         self.policy.reset(proposal)
-        self._opening_cmd_m = min(proposal.width_m + self.timing.opening_margin_m, self.arm.gripper_spec.max_opening_m)
+        self._opening_cmd_m = self.timing.approach_opening_m(proposal.width_m, self.arm.gripper_spec.max_opening_m)
         self._emit("grasptune_episode_start", proposal=proposal, run=self)
         try:
             self._phase = Phase.APPROACH

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from ..execution import ExecutionTiming
 from ..geometry import translation
 from ..types import BUILTIN_GRIPPER, GraspProposal
 from .arm import mat_to_quat
@@ -71,7 +72,12 @@ def _collision(model: mujoco.MjModel, probe: mujoco.MjData, live: mujoco.MjData,
 
 def screen_proposal(model: mujoco.MjModel, probe: mujoco.MjData, live: mujoco.MjData, ids: SceneIds,
                     proposal: GraspProposal, opening_m: float | None = None) -> ScreenResult:
-    """Admit ``proposal`` if it fits the opening, is reachable and the open hand collides with nothing."""
+    """Admit ``proposal`` if it fits the opening, is reachable and the open hand collides with nothing.
+
+    The hand is checked at the opening it will approach with (``opening_m``; default: the Refiner's,
+    ``ExecutionTiming.approach_opening_m``): checking a wider hand than the one executed admits proposals
+    whose finger then lands on the object during the approach.
+    """
     max_open = BUILTIN_GRIPPER.max_opening_m
     if proposal.width_m > max_open:
         return ScreenResult(False, f"width {proposal.width_m:.3f} m exceeds the {max_open} m opening")
@@ -79,7 +85,9 @@ def screen_proposal(model: mujoco.MjModel, probe: mujoco.MjData, live: mujoco.Mj
     reason = _reachability(T)
     if reason:
         return ScreenResult(False, reason)
-    opening = max_open if opening_m is None else float(np.clip(opening_m, proposal.width_m, max_open))
+    if opening_m is None:  # the opening the Refiner approaches with
+        opening_m = ExecutionTiming().approach_opening_m(proposal.width_m, max_open)
+    opening = float(np.clip(opening_m, proposal.width_m, max_open))
     for name, pose in (("pre-grasp", T @ translation(0.0, 0.0, -PREGRASP_BACKOFF_M)), ("grasp", T)):
         reason = _collision(model, probe, live, ids, pose, opening)
         if reason:

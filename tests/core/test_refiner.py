@@ -6,6 +6,7 @@ import pytest
 from grasptune_sdk import GraspProposal, InvalidInputError, Phase, Refiner
 from grasptune_sdk.controllers import RawController, ScriptedController
 from grasptune_sdk.errors import HardwareError
+from grasptune_sdk.execution import ExecutionTiming
 from grasptune_sdk.geometry import make_pose, rot_x
 from grasptune_sdk.sim import EpisodeSpec, SimWorld
 from grasptune_sdk.types import TactileFrame
@@ -137,8 +138,8 @@ def test_bad_proposal_and_force_rejected_before_motion(world):
 
 
 def test_refinement_starts_from_a_finger_the_approach_wedged_open():
-    # A 25 mm / 15 deg oracle error that lands the left finger on a tennis ball's side during the approach:
-    # the ball holds that finger ~22 mm wider than commanded. The schedule must start from where the fingers
+    # A 25 mm / 15 deg oracle error that, with a pre-grasp opening of width + 10 mm, lands the left finger on
+    # a tennis ball's side during the approach: the ball holds that finger ~22 mm wider than commanded. The schedule must start from where the fingers
     # are, or relieving the contact snaps the finger shut and flings the ball.
     with SimWorld(tactile_shape=(100, 175)) as w:
         w.reset(EpisodeSpec(category="tennis_ball", seed=1794249359))
@@ -146,7 +147,8 @@ def test_refinement_starts_from_a_finger_the_approach_wedged_open():
         pose = np.array([[c, s, 0.0, 0.0009482222269404927], [s, -c, 0.0, 0.01774584439789111],
                          [0.0, 0.0, -1.0, 0.033132818160494557], [0.0, 0.0, 0.0, 1.0]])
         p = GraspProposal(pose, 0.06699657351511648)
-        r = Refiner(w.arm, w.tactile, ScriptedController(), w.camera, judge=w.judge_hold)
+        r = Refiner(w.arm, w.tactile, ScriptedController(), w.camera, judge=w.judge_hold,
+                    timing=ExecutionTiming(opening_margin_m=0.010))
         obs = r.begin(p)
         assert obs is not None and obs.features.left.area_px > 0  # the finger touches the ball at once
         assert obs.opening_m > p.width_m + 0.010 + 0.005  # held open beyond the pre-grasp command
