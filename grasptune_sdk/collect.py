@@ -1,7 +1,10 @@
 """``grasptune collect``: scripted demonstrations in simulation, balanced over classes, resumable.
 
-For each class the scripted controller executes oracle proposals perturbed by a random lateral offset
-(up to ``noise_mm_max``) and yaw error (up to ``noise_deg_max``); a trajectory is kept when it reaches
+For each class the scripted controller executes proposals from ``generators`` in turn (attempt k uses
+``generators[k % len]``): ``oracle`` proposals are perturbed by a random lateral offset (up to
+``noise_mm_max``) and yaw error (up to ``noise_deg_max``); any other registered generator with a simulator
+hook (``vgn``, ...) gives its top admitted proposal for the scene, or, when it admits none, the attempt
+falls back to a perturbed oracle proposal (recorded as ``oracle-fallback``). A trajectory is kept when it reaches
 stable post-close contact (post-close readiness and a stable hold) and has at least one refinement step,
 until ``per_class`` are kept. Every attempt is logged (``attempts/<class>.jsonl``) so a resumed run
 neither repeats nor skips attempts; each kept episode is written atomically by the store.
@@ -18,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .bench.plan import episode_seed
+from .bench.plan import training_seed
 from .errors import InvalidInputError
 
 
@@ -35,17 +38,26 @@ class CollectConfig:
     grip_force_n: float = 10.0
     objects_dir: str | None = None
     max_attempts_per_class: int = 400
+    generators: tuple[str, ...] = ("oracle",)
 
     def __post_init__(self) -> None:
         if self.per_class < 1:
             raise InvalidInputError("per_class", self.per_class, "an integer >= 1")
         if not self.classes:
             raise InvalidInputError("classes", "", "at least one category")
+        if not self.generators:
+            raise InvalidInputError("generators", "", "at least one proposal generator, e.g. oracle or oracle,vgn")
 
     def to_json(self) -> dict:
         d = asdict(self)
         d["classes"], d["tactile_shape"] = list(self.classes), list(self.tactile_shape)
+        d["generators"] = list(self.generators)
         return d
+
+    @classmethod
+    def from_json(cls, d: dict) -> "CollectConfig":
+        return cls(**{**d, "classes": tuple(d["classes"]), "tactile_shape": tuple(d["tactile_shape"]),
+                      "generators": tuple(d.get("generators", ("oracle",)))})
 
 
 @dataclass(frozen=True)
@@ -76,13 +88,49 @@ def _episode_arrays(steps: list) -> dict[str, np.ndarray]:
     }
 
 
-def run_demo(world, policy, category: str, seed: int, noise_mm: float, noise_deg: float, grip_force_n: float):
-    """One scripted episode through the Refiner's stepwise API; returns (steps, outcome)."""
+class ProposalSource:
+    """Proposals for demonstrations: the perturbed oracle, or a registered generator's top admitted grasp."""
+
+    def __init__(self, classes: tuple[str, ...]) -> None:
+        self.classes = classes
+        self._generators: dict = {}
+
+    def _generator(self, name: str):
+        if name not in self._generators:
+            from .bench.config import EvalConfig
+            from .bench.runner import build_component
+            from .plugins import build_registry
+
+            config = EvalConfig(generators=(name,), classes=self.classes)
+            self._generators[name] = build_component(build_registry(), "proposal", name, config)
+        return self._generators[name]
+
+    def propose(self, world, name: str, category: str, seed: int, noise_mm: float, noise_deg: float):
+        """(proposal, source label) for the scene ``(category, seed)``; the world is left reset to it."""
+        from .sim import EpisodeSpec
+
+        scene = world.reset(EpisodeSpec(category=category, seed=seed, occlusion=0.0))
+        if name != "oracle":
+            for p in self._generator(name).propose_sim(world, scene, np.random.default_rng(seed)):
+                if world.screen(p).admitted:
+                    return p, name
+            name = "oracle-fallback"
+        return world.oracle_proposal(noise_mm, noise_deg, rng=np.random.default_rng(seed)), name
+
+
+def run_demo(world, policy, category: str, seed: int, noise_mm: float, noise_deg: float, grip_force_n: float,
+             proposal=None):
+    """One scripted episode through the Refiner's stepwise API; returns (steps, outcome).
+
+    ``proposal`` (default: the oracle perturbed by ``noise_mm`` / ``noise_deg``) is executed on a freshly
+    reset scene ``(category, seed)``.
+    """
     from .refiner import Refiner
     from .sim import EpisodeSpec
 
     world.reset(EpisodeSpec(category=category, seed=seed, occlusion=0.0))
-    proposal = world.oracle_proposal(noise_mm, noise_deg, rng=np.random.default_rng(seed))
+    if proposal is None:
+        proposal = world.oracle_proposal(noise_mm, noise_deg, rng=np.random.default_rng(seed))
     refiner = Refiner(world.arm, world.tactile, policy, world.camera, grip_force_n=grip_force_n,
                       judge=world.judge_hold)
     steps = []
@@ -100,8 +148,7 @@ def collect_class(config_json: dict, category: str, out_dir: str) -> ClassReport
     from .learn.dataset import EpisodeWriter
     from .sim import SimWorld
 
-    cfg = CollectConfig(**{**config_json, "classes": tuple(config_json["classes"]),
-                           "tactile_shape": tuple(config_json["tactile_shape"])})
+    cfg = CollectConfig.from_json(config_json)
     writer = EpisodeWriter(out_dir, cfg.to_json(), clean_stale=False)  # the parent cleaned up
     log_path = Path(out_dir) / "attempts" / f"{category}.jsonl"
     log_path.parent.mkdir(parents=True, exist_ok=True)
@@ -111,23 +158,26 @@ def collect_class(config_json: dict, category: str, out_dir: str) -> ClassReport
     records = sum(t.get("n_steps", 0) for t in tried if t["kept"] and t["episode_id"] in done_ids)
     attempt = max((t["attempt"] for t in tried), default=-1) + 1
     policy = ScriptedController()
+    source = ProposalSource(cfg.classes)
     with SimWorld(tactile_shape=cfg.tactile_shape, objects_dir=cfg.objects_dir, grip_force_n=cfg.grip_force_n) as world:
         while kept < cfg.per_class and attempt < cfg.max_attempts_per_class:
-            seed = episode_seed(cfg.seed, category, 0.0, attempt)
+            seed = training_seed(cfg.seed, category, attempt, stream=0)
             rng = np.random.default_rng(seed + 1)
             noise_mm, noise_deg = rng.uniform(0, cfg.noise_mm_max), rng.uniform(0, cfg.noise_deg_max)
-            steps, outcome = run_demo(world, policy, category, seed, noise_mm, noise_deg, cfg.grip_force_n)
+            proposal, label = source.propose(world, cfg.generators[attempt % len(cfg.generators)], category, seed,
+                                             noise_mm, noise_deg)
+            steps, outcome = run_demo(world, policy, category, seed, noise_mm, noise_deg, cfg.grip_force_n, proposal)
             ok = bool(outcome.stable_hold and outcome.post_close_ready and steps)
             episode_id = f"{category}-{attempt:04d}"
             if ok:
                 meta = {"post_close_ready": True, "stable_hold": True, "seed": seed, "noise_mm": noise_mm,
-                        "noise_deg": noise_deg, "trigger": outcome.final_close_trigger}
+                        "noise_deg": noise_deg, "trigger": outcome.final_close_trigger, "source": label}
                 writer.write_episode(episode_id, category, _episode_arrays(steps), meta)
                 kept += 1
                 records += len(steps)
             with open(log_path, "a") as fh:
                 fh.write(json.dumps({"attempt": attempt, "seed": seed, "kept": ok, "episode_id": episode_id,
-                                     "n_steps": len(steps), "reason": outcome.reason}) + "\n")
+                                     "n_steps": len(steps), "source": label, "reason": outcome.reason}) + "\n")
                 fh.flush()
                 os.fsync(fh.fileno())
             attempt += 1

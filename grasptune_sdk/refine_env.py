@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .bench.plan import episode_seed
+from .bench.plan import training_seed
 from .observation import Observation
 from .refiner import Refiner
 
@@ -49,7 +49,7 @@ class RefineEnv:
         k = self._episode
         self._episode += 1
         category = self.classes[k % len(self.classes)]
-        seed = episode_seed(self.seed + 7919, category, 0.0, k)
+        seed = training_seed(self.seed, category, k, stream=1)
         rng = np.random.default_rng(seed + 1)
         noise_mm, noise_deg = rng.uniform(0, self.noise[0]), rng.uniform(0, self.noise[1])
         self.world.reset(EpisodeSpec(category=category, seed=seed, occlusion=0.0))

@@ -16,6 +16,20 @@ from .eval_cmd import _classes, _shape
 from .output import emit_json, json_stdout, user_errors
 
 
+def _generator_names(text: str) -> tuple[str, ...]:
+    """Comma-separated proposal generators, each registered and runnable in simulation."""
+    from grasptune_sdk.plugins import build_registry
+
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    registry = build_registry()
+    for name in names:
+        if not hasattr(registry.get("proposal", name), "propose_sim"):
+            raise InvalidInputError("generators", name, "generators that run in simulation, e.g. oracle, vgn")
+    if not names:
+        raise InvalidInputError("generators", text, "a comma-separated list, e.g. oracle or oracle,vgn")
+    return names
+
+
 def collect(
     out: Path = typer.Option(..., help="Store folder (created; re-run the same command to resume)."),
     classes: str = typer.Option("all", help="'all' or comma-separated categories."),
@@ -23,6 +37,8 @@ def collect(
     seed: int = typer.Option(0, help="Base seed."),
     noise_mm_max: float = typer.Option(20.0, help="Largest oracle lateral offset (mm), drawn uniformly."),
     noise_deg_max: float = typer.Option(10.0, help="Largest oracle yaw error (deg), drawn uniformly."),
+    generators: str = typer.Option("oracle", help="Proposal sources, used in turn per attempt, e.g. oracle,vgn "
+                                   "(a generator that admits nothing for a scene falls back to the oracle)."),
     workers: int = typer.Option(1, help="Worker processes (whole classes each)."),
     tactile_res: str = typer.Option("200x350", help="200x350 or 100x175."),
     objects: Optional[Path] = typer.Option(None, help="Mesh folder replacing the catalogue."),
@@ -37,7 +53,8 @@ def collect(
         objects_dir = str(objects.resolve()) if objects else None
         cfg = CollectConfig(classes=_classes(classes, objects_dir), per_class=per_class, seed=seed,
                             noise_mm_max=noise_mm_max, noise_deg_max=noise_deg_max,
-                            tactile_shape=_shape(tactile_res), objects_dir=objects_dir)
+                            tactile_shape=_shape(tactile_res), objects_dir=objects_dir,
+                            generators=_generator_names(generators))
         result: dict = {}
 
         def work() -> None:

@@ -33,6 +33,8 @@ def train(
     seed: int = typer.Option(0, help="Training seed."),
     preset: str = typer.Option("default", help="smoke | default | paper (default = the paper's budgets)."),
     workers: int = typer.Option(2, help="Worker processes for demonstration collection."),
+    demo_generators: str = typer.Option("oracle", help="Proposal sources for the demonstrations --stage all "
+                                        "collects, in turn per attempt (see `grasptune collect --generators`)."),
     tactile_res: str = typer.Option("200x350", help="Simulated tactile resolution for collection and PPO."),
     install: bool = typer.Option(False, help="Copy the final policy to the package's shipped default."),
 ) -> None:
@@ -52,12 +54,15 @@ def train(
         unknown = [c for c in excluded if c not in cats]
         if unknown:
             raise InvalidInputError("exclude-classes", ",".join(unknown), "categories from: " + ", ".join(cats))
+        from .collect_cmd import _generator_names
+
+        generators = _generator_names(demo_generators)
         out.mkdir(parents=True, exist_ok=True)
         timings: dict[str, float] = {}
         for s in stages:
             t0 = time.time()
             if s == "collect":
-                _collect(data, preset, seed, workers, tactile_res)
+                _collect(data, preset, seed, workers, tactile_res, generators)
             elif s in ("1", "2"):
                 _offline(int(s), data, out, preset, seed, ablation, excluded)
             else:
@@ -65,6 +70,7 @@ def train(
             timings[s] = time.time() - t0
             typer.echo(f"stage {s}: {timings[s]:.0f} s", err=True)
         report = {"stages": stages, "wall_s": timings, "preset": preset, "seed": seed, "ablation": ablation,
+                  "demo_generators": list(generators),
                   "exclude_classes": list(excluded), "data": str(data)}
         (out / "train_report.json").write_text(json.dumps(report, indent=2))
         final = out / "policy.pt"
@@ -77,14 +83,15 @@ def train(
     typer.echo(f"done: {out} ({', '.join(f'{k} {v:.0f}s' for k, v in timings.items())})")
 
 
-def _collect(data: Path, preset: str, seed: int, workers: int, tactile_res: str) -> None:
+def _collect(data: Path, preset: str, seed: int, workers: int, tactile_res: str,
+             generators: tuple[str, ...] = ("oracle",)) -> None:
     from grasptune_sdk.bench.categories import available_categories
     from grasptune_sdk.collect import CollectConfig, collect
 
     from .eval_cmd import _shape
 
     cfg = CollectConfig(classes=tuple(available_categories(None)), per_class=COLLECT_PER_CLASS[preset], seed=seed,
-                        tactile_shape=_shape(tactile_res))
+                        tactile_shape=_shape(tactile_res), generators=generators)
     reports = collect(cfg, data, workers=workers)
     typer.echo(f"demonstrations: {sum(r.kept for r in reports)} trajectories, "
                f"{sum(r.records for r in reports)} records", err=True)

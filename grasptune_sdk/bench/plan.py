@@ -59,6 +59,16 @@ def episode_seed(base_seed: int, category: str, occlusion: float, index: int) ->
     return int(ss.generate_state(1)[0] & 0x7FFFFFFF)
 
 
+TRAINING_BIT = 1 << 31  # evaluation seeds are 31-bit: training seeds have bit 31 set, so the two never meet
+
+
+def training_seed(base_seed: int, category: str, index: int, stream: int = 0) -> int:
+    """A scene seed for training (stream 0: demonstrations, 1: PPO episodes), disjoint by construction from
+    every :func:`episode_seed` an evaluation uses, whatever its base seed: training scenes are never test scenes."""
+    ss = np.random.SeedSequence([base_seed, zlib.crc32(category.encode()), 1000 + stream, index])
+    return TRAINING_BIT | int(ss.generate_state(1)[0] & 0x7FFFFFFF)
+
+
 def row_key(row: dict, default_seed: int) -> tuple:
     """The trial key of a results row (rows of older runs carry no ``fold`` / ``run_seed``)."""
     return (row.get("fold", ""), row.get("run_seed", default_seed), row["generator"], row["category"],

@@ -125,3 +125,14 @@ def test_estimate_uses_measured_trial_times_when_there_are_some():
     rows = [row(tasks[0][0], c, trial_wall_s=10.0) for c in ("raw", "scripted")]
     est, src = estimate_eval_seconds(tasks, (200, 350), 2, measured_trial_seconds(rows))
     assert "measured" in src and est == pytest.approx(4 * 10.0 / 2 + 5.0)
+
+
+def test_training_scenes_never_equal_evaluation_scenes():
+    from grasptune_sdk.bench.plan import episode_seed, training_seed
+    from grasptune_sdk.sim.catalogue import CATEGORIES
+
+    cats = list(CATEGORIES)[:5]
+    evaluation = {episode_seed(b, c, o, i) for b in range(3) for c in cats for o in (0.0, 0.2, 0.4) for i in range(50)}
+    training = {training_seed(b, c, i, s) for b in range(3) for c in cats for i in range(400) for s in (0, 1)}
+    assert len(training) > 0.99 * 3 * 5 * 400 * 2 and not (evaluation & training)
+    assert min(training) >= 2**31 > max(evaluation)
