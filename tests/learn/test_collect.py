@@ -1,0 +1,41 @@
+"""Demonstration collection on a mix of proposal sources, in the real MuJoCo world."""
+
+import json
+
+import numpy as np
+import pytest
+
+from grasptune_sdk.collect import CollectConfig, ProposalSource, collect
+from grasptune_sdk.errors import InvalidInputError
+
+
+def test_sources_alternate_and_are_logged(tmp_path):
+    cfg = CollectConfig(classes=("golf_ball",), per_class=2, tactile_shape=(100, 175),
+                        generators=("oracle", "antipodal"))
+    (report,) = collect(cfg, tmp_path / "demos")
+    assert report.kept == 2
+    attempts = [json.loads(l) for l in (tmp_path / "demos" / "attempts" / "golf_ball.jsonl").read_text().splitlines()]
+    assert [a["source"] for a in attempts[:2]] == ["oracle", "antipodal"]
+    manifest = json.loads((tmp_path / "demos" / "manifest.json").read_text())
+    assert manifest["collection"]["generators"] == ["oracle", "antipodal"]
+    assert all(a["seed"] >= 2**31 for a in attempts)  # training scenes, never evaluation scenes
+
+
+class _Nothing:
+    def propose_sim(self, world, scene, rng):
+        return []
+
+
+def test_a_generator_that_admits_nothing_falls_back_to_the_oracle():
+    from grasptune_sdk.sim import SimWorld
+
+    source = ProposalSource(("lemon",))
+    source._generators["none"] = _Nothing()
+    with SimWorld(tactile_shape=(100, 175)) as world:
+        proposal, label = source.propose(world, "none", "lemon", 2**31 + 5, 10.0, 5.0)
+    assert label == "oracle-fallback" and np.isfinite(proposal.pose).all()
+
+
+def test_no_generators_is_an_error():
+    with pytest.raises(InvalidInputError, match="generators"):
+        CollectConfig(classes=("lemon",), generators=())
