@@ -8,40 +8,58 @@ many raw failures each variant fixes and raw successes it breaks:
         '{"base": {}, "no-depth": {"depth_max": 0.0}, "no-tactile": {"relieve_unilateral": 0, "relieve_strong": 0,
           "balance_gain": 0, "centre_gain": 0, "yaw_gain": 0}}'
 """
-import json, sys, collections, multiprocessing as mp, dataclasses
-import numpy as np
-RES = sys.argv[1]
-VARIANTS = json.loads(sys.argv[2])  # {"name": {cfg overrides}}
-def work(args):
-    name, over, r = args
-    global W
-    from grasptune_sdk.sim import EpisodeSpec
-    from grasptune_sdk.refiner import Refiner
-    from grasptune_sdk.controllers.scripted import ScriptedController, ScriptedConfig
-    from grasptune_sdk.types import GraspProposal
-    if 'W' not in globals():
-        from grasptune_sdk.sim import SimWorld
-        W = SimWorld(tactile_shape=(200, 350))
-    W.reset(EpisodeSpec(category=r['category'], seed=r['seed'], occlusion=r['occlusion']))
+from __future__ import annotations
+
+import collections
+import dataclasses
+import json
+import multiprocessing as mp
+import sys
+
+_WORLD = None  # one MuJoCo world per worker process
+
+
+def _init_worker() -> None:
+    global _WORLD
+    from grasptune_sdk.sim import SimWorld
+
+    _WORLD = SimWorld(tactile_shape=(200, 350))
+
+
+def _run(job: tuple[str, dict, dict]) -> tuple[str, tuple[str, int], bool]:
+    """Execute the recorded proposal of ``row`` with the scripted variant; (variant, trial key, held)."""
     from grasptune_sdk.closure import ClosureConfig
-    over = dict(over); cl = over.pop('closure', {})
-    ctl = ScriptedController(dataclasses.replace(ScriptedConfig(), **over))
-    out = Refiner(W.arm, W.tactile, ctl, W.camera, judge=W.judge_hold,
-                  closure=dataclasses.replace(ClosureConfig(), **cl)).execute(GraspProposal(**r['proposal']))
-    return name, r['category'], r['seed'], out.stable_hold
-if __name__ == '__main__':
-    rows = [json.loads(l) for l in open(RES)]
-    raw = {(r['category'], r['seed']): r for r in rows if r['controller'] == 'raw' and r['admitted']}
-    jobs = [(n, o, r) for n, o in VARIANTS.items() for r in raw.values()]
-    res = collections.defaultdict(dict)
-    with mp.get_context('spawn').Pool(2) as pool:
-        for n, c, s, h in pool.imap_unordered(work, jobs, chunksize=4):
-            res[n][(c, s)] = h
-    nraw = sum(r['stable_hold'] for r in raw.values())
-    print(f"raw {nraw}/{len(raw)}")
-    for n in VARIANTS:
-        held = res[n]; k = sum(held.values())
-        gain = sum(1 for key, h in held.items() if h and not raw[key]['stable_hold'])
-        loss = sum(1 for key, h in held.items() if not h and raw[key]['stable_hold'])
-        lost = sorted(key[0] for key, h in held.items() if not h and raw[key]['stable_hold'])
-        print(f"{n:14s} {k}/{len(held)}  fixes {gain} breaks {loss}  broken: {lost}")
+    from grasptune_sdk.controllers.scripted import ScriptedConfig, ScriptedController
+    from grasptune_sdk.refiner import Refiner
+    from grasptune_sdk.sim import EpisodeSpec
+    from grasptune_sdk.types import GraspProposal
+
+    name, overrides, row = job
+    overrides = dict(overrides)
+    closure = dataclasses.replace(ClosureConfig(), **overrides.pop("closure", {}))
+    w = _WORLD
+    w.reset(EpisodeSpec(category=row["category"], seed=row["seed"], occlusion=row["occlusion"]))
+    policy = ScriptedController(dataclasses.replace(ScriptedConfig(), **overrides))
+    out = Refiner(w.arm, w.tactile, policy, w.camera, judge=w.judge_hold, closure=closure).execute(
+        GraspProposal(**row["proposal"]))
+    return name, (row["category"], row["seed"]), out.stable_hold
+
+
+def main(results_path: str, variants: dict[str, dict]) -> None:
+    rows = [json.loads(line) for line in open(results_path)]
+    raw = {(r["category"], r["seed"]): r for r in rows if r["controller"] == "raw" and r["admitted"]}
+    jobs = [(name, over, r) for name, over in variants.items() for r in raw.values()]
+    held: dict[str, dict] = collections.defaultdict(dict)
+    with mp.get_context("spawn").Pool(2, initializer=_init_worker) as pool:
+        for name, key, ok in pool.imap_unordered(_run, jobs, chunksize=4):
+            held[name][key] = ok
+    print(f"raw {sum(r['stable_hold'] for r in raw.values())}/{len(raw)}")
+    for name in variants:
+        h = held[name]
+        fixed = sum(1 for k, ok in h.items() if ok and not raw[k]["stable_hold"])
+        broken = sorted(k[0] for k, ok in h.items() if not ok and raw[k]["stable_hold"])
+        print(f"{name:14s} {sum(h.values())}/{len(h)}  fixes {fixed} breaks {len(broken)}  broken: {broken}")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1], json.loads(sys.argv[2]))

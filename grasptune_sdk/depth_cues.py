@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -33,6 +34,13 @@ class LocalDepthCamera:
     @property
     def focal_px(self) -> float:
         return self.size_px / 2.0 / math.tan(math.radians(self.fovy_deg) / 2.0)
+
+
+@lru_cache(maxsize=8)
+def _rays(cam: LocalDepthCamera, shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """Per-pixel TCP x and y per metre of depth (pinhole model), computed once per camera and image size."""
+    rows, cols = np.mgrid[0:shape[0], 0:shape[1]]
+    return -(rows - (shape[0] - 1) / 2.0) / cam.focal_px, (cols - (shape[1] - 1) / 2.0) / cam.focal_px
 
 
 @dataclass(frozen=True)
@@ -55,12 +63,10 @@ def object_between_fingers(depth_m: np.ndarray, opening_m: float, camera: LocalD
     """
     cam = camera or LocalDepthCamera()
     depth = np.asarray(depth_m, dtype=np.float64)
-    n = depth.shape[0]
-    centre = (n - 1) / 2.0
-    rows, cols = np.mgrid[0:n, 0:depth.shape[1]]
+    x_per_m, y_per_m = _rays(cam, depth.shape)
     z_tcp = depth - cam.camera_to_tcp_m
-    y_m = (cols - centre) / cam.focal_px * depth
-    x_m = -(rows - centre) / cam.focal_px * depth
+    y_m = y_per_m * depth
+    x_m = x_per_m * depth
     mask = (depth > 0) & (z_tcp < cam.tip_beyond_tcp_m - margin_m) & (np.abs(y_m) < opening_m / 2.0 - margin_m)
     count = int(mask.sum())
     if count < min_pixels:
