@@ -208,7 +208,8 @@ def _evaluate_with_progress(proto, config, store, execution) -> None:
 
     from grasptune_sdk.bench import evaluate
 
-    n_trials = len(evaluate.pending(config, store))
+    tasks = evaluate.pending(config, store)
+    n_trials = len(tasks)
     console = Console(stderr=True)
     with Progress(TextColumn("[progress.description]{task.description}"), BarColumn(), MofNCompleteColumn(),
                   TimeRemainingColumn(), console=console, transient=False) as bar:
@@ -222,4 +223,4 @@ def _evaluate_with_progress(proto, config, store, execution) -> None:
             bar.update(task, advance=1, description=f"trials (held {held['ok']}/{held['n']} episodes)")
 
         proto.evaluate_pending(config, store, execution, lambda m: console.print(m, markup=False, highlight=False),
-                               on_rows)
+                               on_rows, tasks=tasks)

@@ -20,6 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..errors import InvalidInputError
+from .plan import row_key
 
 PAPER_OCCLUSIONS = (0.0, 0.2, 0.4)
 SMOKE_CLASSES = ("golf_ball", "lemon")
@@ -78,7 +79,7 @@ def measured_trial_seconds(rows: list[dict]) -> dict[str, float]:
     per_trial: dict[tuple, tuple[str, float]] = {}
     for r in rows:
         if r.get("trial_wall_s") is not None:
-            key = (r.get("fold", ""), r.get("run_seed"), r["generator"], r["category"], r["occlusion"], r["seed"])
+            key = row_key(r, 0)
             per_trial[key] = (r["generator"], float(r["trial_wall_s"]))
     sums: dict[str, list[float]] = {}
     for gen, s in per_trial.values():

@@ -67,9 +67,11 @@ def train_if_needed(config: EvalConfig, store: ResultsStore, workers: int, log: 
 
 
 def evaluate_pending(config: EvalConfig, store: ResultsStore, execution: Execution, log: Log,
-                     on_rows: Callable[[list[dict]], None] | None = None) -> int:
-    """Evaluate every pending trial, printing a wall-time estimate before and again once measured."""
-    tasks = evaluate.pending(config, store)
+                     on_rows: Callable[[list[dict]], None] | None = None, tasks: list | None = None) -> int:
+    """Evaluate every pending trial (``tasks``: ``evaluate.pending`` already computed by the caller), printing a
+    wall-time estimate before and again once measured."""
+    if tasks is None:
+        tasks = evaluate.pending(config, store)
     n_workers = execution.workers or 1
     est, source = estimate_eval_seconds(tasks, config.tactile_shape, n_workers, measured_trial_seconds(list(store.rows())))
     n_eps = sum(len(m) for _, m, _ in tasks)

@@ -31,7 +31,7 @@ from grasptune_sdk.trial_log import TrialLog, TrialRecord, new_trial_id
 from grasptune_sdk.types import GraspProposal
 
 from . import hw_run_cell as cells
-from .hw_check import stdout_to_stderr
+from .hw_check import _usage, stdout_to_stderr
 from .hw_run_log import DryRunArm, PolicyTap, RunObserver, TickLog
 
 CONTROLLERS = ("grasptune", "scripted", "raw")
@@ -173,11 +173,6 @@ def real_run(registry, plan: RunPlan) -> TrialRecord:
                   wall_s=finished - started)
     TrialLog(plan.trial_log).append(rec)
     return rec
-
-
-def _usage(message: str) -> None:
-    typer.echo(f"error: {message}", err=True)
-    raise typer.Exit(2)
 
 
 def _check_sources(dry: bool, proposal: Optional[Path], generator: str, input_file: Optional[Path]) -> None:
