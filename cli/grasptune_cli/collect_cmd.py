@@ -12,7 +12,7 @@ import typer
 
 from grasptune_sdk.errors import InvalidInputError
 
-from .eval_cmd import _classes, _shape
+from .eval_cmd import _classes, _shape, require_sim_generator
 from .output import emit_json, json_stdout, user_errors
 
 
@@ -23,8 +23,7 @@ def _generator_names(text: str) -> tuple[str, ...]:
     names = tuple(n.strip() for n in text.split(",") if n.strip())
     registry = build_registry()
     for name in names:
-        if not hasattr(registry.get("proposal", name), "propose_sim"):
-            raise InvalidInputError("generators", name, "generators that run in simulation, e.g. oracle, vgn")
+        require_sim_generator(registry, name, "generators")
     if not names:
         raise InvalidInputError("generators", text, "a comma-separated list, e.g. oracle or oracle,vgn")
     return names

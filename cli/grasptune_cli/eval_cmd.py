@@ -165,6 +165,13 @@ def _build(out: Path, protocol, preset, generator, controllers, classes, occlusi
     return build_config(req, out, **rest)
 
 
+def require_sim_generator(registry, name: str, field: str) -> None:
+    """Fail with a message naming ``field`` unless ``name`` is a registered generator that runs in simulation."""
+    if not hasattr(registry.get("proposal", name), "propose_sim"):
+        raise InvalidInputError(field, name, "a generator that runs in simulation (has propose_sim), "
+                                "e.g. oracle, antipodal, vgn")
+
+
 def _check_components(config) -> None:
     """Fail fast, before any worker starts: unknown names, generators without a simulator hook, no checkpoint."""
     from grasptune_sdk.bench.config import LEARNED_POLICY
@@ -173,9 +180,7 @@ def _check_components(config) -> None:
 
     reg = build_registry()
     for gen in config.generators:
-        if not hasattr(reg.get("proposal", gen), "propose_sim"):
-            raise InvalidInputError("generator", gen, "a generator that runs in simulation (has propose_sim), "
-                                    "e.g. oracle, antipodal, vgn")
+        require_sim_generator(reg, gen, "generator")
     for label in config.controllers:
         policy, _ = split_label(label)
         reg.get("policy", policy)
