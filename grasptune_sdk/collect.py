@@ -25,6 +25,12 @@ from .bench.plan import training_seed
 from .errors import InvalidInputError
 
 
+RECIPE_GENERATORS: tuple[str, ...] = ("oracle", "vgn")
+"""The demonstration sources of the shipped policy's recipe (``grasptune train`` and the held-out / ablation
+protocols collect with these): oracle-only demonstrations never show the grasps on a box's top edge that VGN
+proposes, and a policy trained on them lost those (docs/model_card.md)."""
+
+
 @dataclass(frozen=True)
 class CollectConfig:
     """What a demonstration set is made of (stored in the store's manifest)."""

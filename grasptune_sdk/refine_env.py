@@ -1,7 +1,7 @@
 """A reinforcement-learning view of the Refiner: PPO trains on exactly the deployed loop.
 
-``reset()`` samples a class and an episode seed, perturbs the oracle proposal like the demonstrations,
-and returns the first refinement observation; ``step(action)`` applies one action through the Refiner's
+``reset()`` samples a class and an episode seed, perturbs the oracle proposal (lateral offset up to
+``noise_mm_max``, yaw up to ``noise_deg_max``), and returns the first refinement observation; ``step(action)`` applies one action through the Refiner's
 stepwise API and returns ``(next_obs | None, RewardInfo, done)``. When refinement ends, the episode is
 finished (final closure, lift, 3 s hold) inside the same call and the terminal fields are filled.
 Sim ground truth is used only for the terminal ``dropped`` flag, never for the observation.
@@ -30,10 +30,15 @@ class _ExternalActions:
 
 
 class RefineEnv:
-    """Episodes on a :class:`~grasptune_sdk.sim.SimWorld` for the Stage III PPO trainer."""
+    """Episodes on a :class:`~grasptune_sdk.sim.SimWorld` for the Stage III PPO trainer.
 
-    def __init__(self, world, classes: tuple[str, ...], seed: int = 0, noise_mm_max: float = 20.0,
-                 noise_deg_max: float = 10.0, grip_force_n: float = 10.0) -> None:
+    The default errors reach past the demonstrations' (20 mm, 10 deg) to 30 mm and 15 deg, where raw execution
+    starts to fail (benchmarks/noise_sweep.py: raw 100 % up to 22 mm, 67.5 % at 30 mm): below that nearly every
+    episode holds whatever the actor does, and PPO gets no signal to adapt from.
+    """
+
+    def __init__(self, world, classes: tuple[str, ...], seed: int = 0, noise_mm_max: float = 30.0,
+                 noise_deg_max: float = 15.0, grip_force_n: float = 10.0) -> None:
         self.world = world
         self.classes = tuple(classes)
         self.seed = seed

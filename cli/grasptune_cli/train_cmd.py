@@ -10,6 +10,7 @@ from typing import Optional
 
 import typer
 
+from grasptune_sdk.collect import RECIPE_GENERATORS
 from grasptune_sdk.errors import InvalidInputError
 
 from .output import user_errors
@@ -33,7 +34,8 @@ def train(
     seed: int = typer.Option(0, help="Training seed."),
     preset: str = typer.Option("default", help="smoke | default | paper (default = the paper's budgets)."),
     workers: int = typer.Option(2, help="Worker processes for demonstration collection."),
-    demo_generators: str = typer.Option("oracle", help="Proposal sources for the demonstrations --stage all "
+    demo_generators: str = typer.Option(",".join(RECIPE_GENERATORS),
+                                        help="Proposal sources for the demonstrations --stage all "
                                         "collects, in turn per attempt (see `grasptune collect --generators`)."),
     tactile_res: str = typer.Option("200x350", help="Simulated tactile resolution for collection and PPO."),
     install: bool = typer.Option(False, help="Copy the final policy to the package's shipped default."),

@@ -90,8 +90,11 @@ def ensure_demos(spec: TrainSpec, tactile_shape: tuple[int, int], workers: int) 
     """Collect (or finish collecting) the shared store over all 20 classes; a no-op once complete."""
     from grasptune_cli.train_cmd import COLLECT_PER_CLASS
 
+    from ..collect import RECIPE_GENERATORS
+
     _cli(["collect", "--out", spec.data_dir, "--classes", "all", "--per-class", str(COLLECT_PER_CLASS[spec.preset]),
-          "--seed", str(spec.collect_seed), "--tactile-res", res_text(tactile_shape), "--workers", str(workers)])
+          "--seed", str(spec.collect_seed), "--tactile-res", res_text(tactile_shape), "--workers", str(workers),
+          "--generators", ",".join(RECIPE_GENERATORS)])
 
 
 def train_job(job: TrainJob, spec: TrainSpec, tactile_shape: tuple[int, int], workers: int,

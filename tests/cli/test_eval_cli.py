@@ -153,6 +153,7 @@ def test_heldout_smoke_trains_per_fold_and_resumes_without_retraining(tmp_path):
         str(out.resolve() / "train" / f"fold_{f}" / "seed_0" / "policy.pt") for f in "AC"}
     manifest = json.loads((out / "demos" / "manifest.json").read_text())["collection"]
     assert len(manifest["classes"]) == 20  # one store over every class; the folds exclude theirs in training
+    assert manifest["generators"] == ["oracle", "vgn"]  # the shipped policy's recipe (collect.RECIPE_GENERATORS)
     report = (out / "report.md").read_text()
     assert "Table II" in report and (out / "heldout_folds.png").exists()
     res = run(["eval", "--resume", str(out)])

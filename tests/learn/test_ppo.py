@@ -70,9 +70,9 @@ def test_reward_terms():
 
 
 def test_ppo_moves_the_mean_toward_the_rewarded_action(fresh_ckpt, tmp_path):
-    torch.manual_seed(0)
+    torch.manual_seed(0)  # plain PPO (no anchor to the warm start): its mechanics alone
     cfg = PPOConfig(total_steps=1024, n_steps=256, update_epochs=4, actor_lr=3e-3, critic_warmup_iters=1,
-                    target_kl=None)
+                    target_kl=None, anchor_coef=0.0)
     trainer = PPOTrainer(fresh_ckpt, FakeEnv, cfg)
     z = trainer._z(synthetic_observation(0))
     before = float(np.linalg.norm(trainer.actor.mean(z).detach().numpy()[0] - TARGET))
@@ -94,3 +94,30 @@ def test_ppo_with_reward_info(fresh_ckpt, tmp_path):
     assert all(result.episode_success) and len(result.episode_success) == 8
     w = RewardWeights()
     assert result.episode_returns[0] > w.hold  # the hold bonus was paid once per episode
+
+
+class FlatEnv(FakeEnv):
+    """Every action earns the same reward: the only signal PPO gets is noise."""
+
+    def step(self, action):
+        obs, _, done = super().step(action)
+        return obs, 1.0, done
+
+
+def _mean_drift(ckpt, tmp_path, anchor_coef: float) -> float:
+    torch.manual_seed(0)
+    cfg = PPOConfig(total_steps=1536, n_steps=256, update_epochs=4, actor_lr=3e-3, target_kl=None,
+                    anchor_coef=anchor_coef, normalize_reward=False)
+    trainer = PPOTrainer(ckpt, FlatEnv, cfg)
+    zs = torch.cat([trainer._z(synthetic_observation(i)) for i in range(4)])
+    with torch.no_grad():
+        before = trainer.actor.mean(zs)
+    trainer.train(tmp_path / f"a{anchor_coef}", show_progress=False)
+    with torch.no_grad():
+        return float((trainer.actor.mean(zs) - before).abs().max())
+
+
+def test_anchor_keeps_the_warm_start_where_the_reward_says_nothing(fresh_ckpt, tmp_path):
+    free = _mean_drift(fresh_ckpt, tmp_path, 0.0)
+    anchored = _mean_drift(fresh_ckpt, tmp_path, PPOConfig().anchor_coef)
+    assert anchored < 0.5 * free, (free, anchored)

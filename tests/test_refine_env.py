@@ -1,0 +1,46 @@
+"""RefineEnv on the real MuJoCo world: the PPO view of the deployed loop."""
+
+import os
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from grasptune_sdk.learn.reward import RewardInfo  # noqa: E402
+from grasptune_sdk.observation import Observation  # noqa: E402
+from grasptune_sdk.refine_env import RefineEnv  # noqa: E402
+from grasptune_sdk.sim import SimWorld  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def world():
+    with SimWorld(tactile_shape=(100, 175)) as w:
+        yield w
+
+
+def test_an_episode_runs_to_a_terminal_reward(world):
+    env = RefineEnv(world, ("apple", "lemon"), seed=3)
+    obs = None
+    while obs is None:  # an episode whose refinement ends on its first tick yields no observation
+        obs = env.reset()
+    assert isinstance(obs, Observation)
+    steps, done, info = 0, False, None
+    while not done:
+        obs, info, done = env.step(np.zeros(4))
+        steps += 1
+        assert steps <= 200, "the refinement limit (N_ref = 200) must end the episode"
+        if not done:
+            assert isinstance(obs, Observation) and not info.terminal
+    assert obs is None and isinstance(info, RewardInfo) and info.terminal
+    assert not (info.stable_hold and info.dropped)
+
+
+def test_errors_reach_past_the_demonstrations_and_classes_cycle(world):
+    env = RefineEnv(world, ("apple", "lemon"), seed=0)
+    assert env.noise == (30.0, 15.0)  # past the demos' 20 mm / 10 deg, where raw execution starts to fail
+    seen = []
+    for _ in range(4):
+        env.reset()
+        seen.append(world.scene.category)  # an unfinished episode is simply dropped by the next reset
+    assert seen == ["apple", "lemon", "apple", "lemon"]
