@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import shutil
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Optional
 
@@ -127,6 +128,8 @@ def _stage3(data: Path, out: Path, preset: str, seed: int, ablation, excluded, t
     world = SimWorld(tactile_shape=_shape(tactile_res))
     n_steps = min(2048, budget.ppo_steps)
     cfg = PPOConfig(total_steps=budget.ppo_steps, n_steps=n_steps, seed=seed)
+    if ab.warm_start == "none":  # no-pretraining: nothing learnt to stay near, so PPO runs unanchored
+        cfg = replace(cfg, anchor_coef=0.0)
     try:
         result = PPOTrainer(warm, lambda: RefineEnv(world, classes, seed=seed), cfg).train(out)
     finally:
