@@ -25,6 +25,7 @@ final yaw residual at +5 deg in 24 % of those oracle episodes for (1.0, 0.05), 8
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 import os
@@ -32,8 +33,6 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable
-
-import copy
 
 import numpy as np
 import torch
