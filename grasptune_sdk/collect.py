@@ -94,6 +94,12 @@ def _episode_arrays(steps: list) -> dict[str, np.ndarray]:
     }
 
 
+def oracle_error(seed: int, mm_max: float, deg_max: float) -> tuple[float, float]:
+    """The oracle error of training scene ``seed``: (lateral mm, yaw deg), each uniform from 0 to its maximum."""
+    rng = np.random.default_rng(seed + 1)
+    return float(rng.uniform(0, mm_max)), float(rng.uniform(0, deg_max))
+
+
 class ProposalSource:
     """Proposals for demonstrations: the perturbed oracle, or a registered generator's top admitted grasp."""
 
@@ -168,8 +174,7 @@ def collect_class(config_json: dict, category: str, out_dir: str) -> ClassReport
     with SimWorld(tactile_shape=cfg.tactile_shape, objects_dir=cfg.objects_dir, grip_force_n=cfg.grip_force_n) as world:
         while kept < cfg.per_class and attempt < cfg.max_attempts_per_class:
             seed = training_seed(cfg.seed, category, attempt, stream=0)
-            rng = np.random.default_rng(seed + 1)
-            noise_mm, noise_deg = rng.uniform(0, cfg.noise_mm_max), rng.uniform(0, cfg.noise_deg_max)
+            noise_mm, noise_deg = oracle_error(seed, cfg.noise_mm_max, cfg.noise_deg_max)
             proposal, label = source.propose(world, cfg.generators[attempt % len(cfg.generators)], category, seed,
                                              noise_mm, noise_deg)
             steps, outcome = run_demo(world, policy, category, seed, noise_mm, noise_deg, cfg.grip_force_n, proposal)

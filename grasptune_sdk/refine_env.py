@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from .bench.plan import training_seed
+from .collect import ProposalSource, oracle_error
 from .observation import Observation
 from .refiner import Refiner
 
@@ -45,20 +46,17 @@ class RefineEnv:
         self.noise = (noise_mm_max, noise_deg_max)
         self.grip_force_n = grip_force_n
         self._policy = _ExternalActions()
+        self._source = ProposalSource(self.classes)
         self._episode = 0
         self.refiner: Refiner | None = None
 
     def reset(self) -> Observation | None:
-        from .sim import EpisodeSpec
-
         k = self._episode
         self._episode += 1
         category = self.classes[k % len(self.classes)]
         seed = training_seed(self.seed, category, k, stream=1)
-        rng = np.random.default_rng(seed + 1)
-        noise_mm, noise_deg = rng.uniform(0, self.noise[0]), rng.uniform(0, self.noise[1])
-        self.world.reset(EpisodeSpec(category=category, seed=seed, occlusion=0.0))
-        proposal = self.world.oracle_proposal(noise_mm, noise_deg, rng=np.random.default_rng(seed))
+        noise_mm, noise_deg = oracle_error(seed, *self.noise)
+        proposal, _ = self._source.propose(self.world, "oracle", category, seed, noise_mm, noise_deg)
         self.refiner = Refiner(self.world.arm, self.world.tactile, self._policy, self.world.camera,
                                grip_force_n=self.grip_force_n, judge=self.world.judge_hold)
         obs = self.refiner.begin(proposal)
