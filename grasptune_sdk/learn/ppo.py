@@ -215,7 +215,8 @@ class PPOTrainer:
                 v_clip = buf["val"][mb] + (v - buf["val"][mb]).clamp(-cfg.clip_coef, cfg.clip_coef)
                 v_loss = 0.5 * torch.max((v - buf["ret"][mb]) ** 2, (v_clip - buf["ret"][mb]) ** 2).mean()
                 ent = dist.entropy().sum(-1).mean()
-                anchor = self._anchor_kl(z, dist) if cfg.anchor_coef > 0 else torch.zeros(())
+                anchored = actor_on and cfg.anchor_coef > 0  # the critic warm-up never reads the actor loss
+                anchor = self._anchor_kl(z, dist) if anchored else torch.zeros(())
                 actor_loss = pg - cfg.ent_coef * ent + cfg.anchor_coef * anchor
                 loss = cfg.vf_coef * v_loss + (actor_loss if actor_on else 0.0)
                 self.actor_opt.zero_grad(set_to_none=True)
