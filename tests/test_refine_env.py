@@ -33,7 +33,32 @@ def test_an_episode_runs_to_a_terminal_reward(world):
         if not done:
             assert isinstance(obs, Observation) and not info.terminal
     assert obs is None and isinstance(info, RewardInfo) and info.terminal
-    assert not (info.stable_hold and info.dropped)
+    # the PPO view is the deployed loop: the same proposal, executed by Refiner.execute with a policy that
+    # always outputs zeros, ends the same way after the same number of refinement steps
+    outcome = _execute_zero_policy(world, env.refiner.proposal)
+    assert (info.stable_hold, steps) == (outcome.stable_hold, outcome.refinement_steps)
+    assert info.timeout == (outcome.final_close_trigger == "limit")
+
+
+class _Zeros:
+    name, refines = "zeros", True
+
+    def reset(self, proposal):
+        pass
+
+    def act(self, obs):
+        from grasptune_sdk.protocols import PolicyOutput
+
+        return PolicyOutput(np.zeros(4, dtype=np.float32))
+
+
+def _execute_zero_policy(world, proposal):
+    from grasptune_sdk.refiner import Refiner
+    from grasptune_sdk.sim import EpisodeSpec
+
+    scene = world.scene
+    world.reset(EpisodeSpec(category=scene.category, seed=scene.seed, occlusion=0.0))
+    return Refiner(world.arm, world.tactile, _Zeros(), world.camera, judge=world.judge_hold).execute(proposal)
 
 
 def test_errors_reach_past_the_demonstrations_and_classes_cycle(world):
