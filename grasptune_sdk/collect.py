@@ -45,6 +45,7 @@ class CollectConfig:
     objects_dir: str | None = None
     max_attempts_per_class: int = 400
     generators: tuple[str, ...] = ("oracle",)
+    world: str = "realistic"  # the simulated world demonstrations are collected in (grasptune_sdk.sim.world_config)
 
     def __post_init__(self) -> None:
         if self.per_class < 1:
@@ -63,7 +64,8 @@ class CollectConfig:
     @classmethod
     def from_json(cls, d: dict) -> "CollectConfig":
         return cls(**{**d, "classes": tuple(d["classes"]), "tactile_shape": tuple(d["tactile_shape"]),
-                      "generators": tuple(d.get("generators", ("oracle",)))})
+                      "generators": tuple(d.get("generators", ("oracle",))),
+                      "world": d.get("world", "ideal")})  # stores from before worlds: the ideal world
 
 
 @dataclass(frozen=True)
@@ -130,20 +132,19 @@ class ProposalSource:
         return world.oracle_proposal(noise_mm, noise_deg, rng=np.random.default_rng(seed)), name
 
 
-def run_demo(world, policy, category: str, seed: int, noise_mm: float, noise_deg: float, grip_force_n: float,
-             proposal=None):
+def run_demo(world, policy, category: str, seed: int, noise_mm: float, noise_deg: float, proposal=None):
     """One scripted episode through the Refiner's stepwise API; returns (steps, outcome).
 
     ``proposal`` (default: the oracle perturbed by ``noise_mm`` / ``noise_deg``) is executed on a freshly
-    reset scene ``(category, seed)``.
+    reset scene ``(category, seed)`` with that scene's grip force.
     """
     from .refiner import Refiner
     from .sim import EpisodeSpec
 
-    world.reset(EpisodeSpec(category=category, seed=seed, occlusion=0.0))
+    scene = world.reset(EpisodeSpec(category=category, seed=seed, occlusion=0.0))
     if proposal is None:
         proposal = world.oracle_proposal(noise_mm, noise_deg, rng=np.random.default_rng(seed))
-    refiner = Refiner(world.arm, world.tactile, policy, world.camera, grip_force_n=grip_force_n,
+    refiner = Refiner(world.arm, world.tactile, policy, world.camera, grip_force_n=scene.grip_force_n,
                       judge=world.judge_hold)
     steps = []
     obs = refiner.begin(proposal)
@@ -171,13 +172,14 @@ def collect_class(config_json: dict, category: str, out_dir: str) -> ClassReport
     attempt = max((t["attempt"] for t in tried), default=-1) + 1
     policy = ScriptedController()
     source = ProposalSource(cfg.classes)
-    with SimWorld(tactile_shape=cfg.tactile_shape, objects_dir=cfg.objects_dir, grip_force_n=cfg.grip_force_n) as world:
+    with SimWorld(tactile_shape=cfg.tactile_shape, objects_dir=cfg.objects_dir, grip_force_n=cfg.grip_force_n,
+                  world=cfg.world) as world:
         while kept < cfg.per_class and attempt < cfg.max_attempts_per_class:
             seed = training_seed(cfg.seed, category, attempt, stream=0)
             noise_mm, noise_deg = oracle_error(seed, cfg.noise_mm_max, cfg.noise_deg_max)
             proposal, label = source.propose(world, cfg.generators[attempt % len(cfg.generators)], category, seed,
                                              noise_mm, noise_deg)
-            steps, outcome = run_demo(world, policy, category, seed, noise_mm, noise_deg, cfg.grip_force_n, proposal)
+            steps, outcome = run_demo(world, policy, category, seed, noise_mm, noise_deg, proposal)
             ok = bool(outcome.stable_hold and outcome.post_close_ready and steps)
             episode_id = f"{category}-{attempt:04d}"
             if ok:

@@ -11,11 +11,18 @@ so features report areas in **reference pixels** (200 x 350 equivalents): ``area
   ``B <= 0.92`` or a 20 px increase in total or weaker-side area relative to the preceding history entry;
 * post-close readiness: ``min(S_L, S_R) >= 60`` px and ``B <= 0.72``.
 Positive bilateral area is required for every readiness test.
+
+A real sensor reads neither zero nor the same everywhere when nothing touches it (offset drift, fixed-pattern
+and per-frame noise). :class:`ContactTare` is the no-contact baseline taken at the start of each episode: maps
+are compared against it, and the area threshold rises above the 0.1 mm floor to clear the measured noise
+(``TARE_FACTOR`` times its 99.9th percentile, as the Xense calibration does). On a clean sensor the baseline is
+zero and the threshold stays 0.1 mm, so the paper's criteria keep their meaning.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 
@@ -30,6 +37,8 @@ SOFT_MAX_BALANCE = 0.92
 SOFT_INCREASE_PX = 20.0
 POST_MIN_PX = 60.0
 POST_MAX_BALANCE = 0.72
+TARE_FACTOR = 2.0
+TARE_QUANTILE = 0.999
 
 
 def pixel_scale(shape: tuple[int, int]) -> float:
@@ -142,3 +151,40 @@ def post_close_quality(f: ContactFeatures) -> float:
     if not f.bilateral:
         return 0.0
     return float(min(f.weak_px / (2 * POST_MIN_PX), 1.0) * (1.0 - f.balance))
+
+
+@dataclass(frozen=True)
+class ContactTare:
+    """Per-taxel no-contact baseline of both maps (metres) and the area threshold that clears their noise.
+
+    ``noise_floor_m`` is the 99.9th percentile of ``|frame - baseline|`` over the frames not used for the
+    baseline; ``threshold_m = max(floor_threshold_m, TARE_FACTOR * noise_floor_m)``.
+    """
+
+    left_m: np.ndarray | float
+    right_m: np.ndarray | float
+    threshold_m: float
+    noise_floor_m: float
+
+    @classmethod
+    def from_maps(cls, maps: Sequence[tuple[np.ndarray, np.ndarray]],
+                  floor_threshold_m: float = AREA_THRESHOLD_M) -> "ContactTare":
+        """A tare from (left, right) map pairs read with nothing touching; the first half builds the baseline,
+        the second half measures the noise (a single pair gives a baseline with an unmeasured floor)."""
+        if not maps:
+            raise ValueError("a tare needs at least one frame")
+        half = max(1, len(maps) // 2)
+        base = [np.mean([np.asarray(p[s], dtype=np.float32) for p in maps[:half]], axis=0) for s in (0, 1)]
+        rest = maps[half:]
+        floor = 0.0
+        if rest:
+            dev = np.concatenate([np.abs(np.asarray(p[s], dtype=np.float32) - base[s]).ravel()
+                                  for p in rest for s in (0, 1)])
+            floor = float(np.quantile(dev, TARE_QUANTILE))
+        threshold = max(float(floor_threshold_m), TARE_FACTOR * floor)
+        return cls(base[0].astype(np.float32), base[1].astype(np.float32), threshold, floor)
+
+    def apply(self, left_m: np.ndarray, right_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Both maps against the baseline, never below zero (metres of indentation above the no-contact read)."""
+        return (np.maximum(np.asarray(left_m, dtype=np.float32) - self.left_m, 0.0),
+                np.maximum(np.asarray(right_m, dtype=np.float32) - self.right_m, 0.0))

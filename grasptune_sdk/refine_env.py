@@ -39,12 +39,11 @@ class RefineEnv:
     """
 
     def __init__(self, world, classes: tuple[str, ...], seed: int = 0, noise_mm_max: float = 30.0,
-                 noise_deg_max: float = 15.0, grip_force_n: float = 10.0) -> None:
+                 noise_deg_max: float = 15.0) -> None:
         self.world = world
         self.classes = tuple(classes)
         self.seed = seed
         self.noise = (noise_mm_max, noise_deg_max)
-        self.grip_force_n = grip_force_n
         self._policy = _ExternalActions()
         self._source = ProposalSource(self.classes)
         self._episode = 0
@@ -58,7 +57,7 @@ class RefineEnv:
         noise_mm, noise_deg = oracle_error(seed, *self.noise)
         proposal, _ = self._source.propose(self.world, "oracle", category, seed, noise_mm, noise_deg)
         self.refiner = Refiner(self.world.arm, self.world.tactile, self._policy, self.world.camera,
-                               grip_force_n=self.grip_force_n, judge=self.world.judge_hold)
+                               grip_force_n=self.world.scene.grip_force_n, judge=self.world.judge_hold)
         obs = self.refiner.begin(proposal)
         if obs is None:  # refinement ended at once (readiness on the first tick, or an abort)
             self.refiner.finish()

@@ -23,7 +23,7 @@ from typing import Callable
 import numpy as np
 
 from .closure import ClosureConfig, ClosureSchedule
-from .contact import AREA_THRESHOLD_M, features, post_close_ready
+from .contact import AREA_THRESHOLD_M, ContactTare, features, post_close_ready
 from .envelope import Envelope, EnvelopeBounds
 from .errors import GraspTuneError, InvalidInputError
 from .execution import ExecutionTiming, default_judge
@@ -50,13 +50,14 @@ class Refiner:
 
     ``judge()`` returns ``(stable_hold, reason)`` after the hold (simulation: the world's judge; default:
     the fingers still hold something). ``privileged()`` (simulation only) is attached to step records for
-    training targets and reward, and never reaches the policy.
+    training targets and reward, and never reaches the policy. ``tare_frames`` tactile reads at the
+    pre-grasp pose, before anything can touch, build the episode's :class:`~grasptune_sdk.contact.ContactTare`.
     """
 
     def __init__(self, arm, tactile, policy, camera=None, *, grip_force_n: float = 10.0,
                  closure: ClosureConfig | None = None, bounds: EnvelopeBounds | None = None,
                  timing: ExecutionTiming | None = None, judge: Callable[[], tuple[bool, str]] | None = None,
-                 privileged: Callable[[], object] | None = None, hooks=None) -> None:
+                 privileged: Callable[[], object] | None = None, hooks=None, tare_frames: int = 4) -> None:
         if not (0.0 < float(grip_force_n) <= 200.0):
             raise InvalidInputError("grip_force_n", grip_force_n, "(0, 200] newtons")
         self.arm, self.tactile, self.policy, self.camera = arm, tactile, policy, camera
@@ -68,6 +69,10 @@ class Refiner:
         self.privileged = privileged
         self.hooks = hooks
         self.area_threshold_m = float(getattr(tactile, "area_threshold_m", AREA_THRESHOLD_M))
+        if not 1 <= int(tare_frames) <= 100:
+            raise InvalidInputError("tare_frames", tare_frames, "1..100 tactile reads")
+        self.tare_frames = int(tare_frames)
+        self.tare = ContactTare.from_maps([(np.zeros(1), np.zeros(1))], self.area_threshold_m)
         self._reset_episode()
 
     # ------------------------------------------------------------------ episode state
@@ -131,10 +136,21 @@ class Refiner:
         pre = proposal.pose @ translation(0.0, 0.0, -self.timing.pregrasp_back_m)
         self.arm.command_fingers(self._opening_cmd_m, self.grip_force_n)
         self.envelope.move_free(pre)
+        self._take_tare()
         n = self._paced_ticks(self.timing.approach_s, self.timing.pregrasp_back_m)
         for k in range(1, n + 1):
             self.envelope.scripted(proposal.pose @ translation(0.0, 0.0, -self.timing.pregrasp_back_m * (1 - k / n)))
             self._sync_checked()
+
+    def _take_tare(self) -> None:
+        """The no-contact baseline at the pre-grasp pose (fingers open, 5 cm from the proposal)."""
+        maps = []
+        for _ in range(self.tare_frames):
+            frame = self.tactile.read()
+            if not (np.all(np.isfinite(frame.left_m)) and np.all(np.isfinite(frame.right_m))):
+                raise _Abort("tactile frame is not finite (NaN or inf in the indentation maps)")
+            maps.append((frame.left_m, frame.right_m))
+        self.tare = ContactTare.from_maps(maps, self.area_threshold_m)
 
     @property
     def opening_command_m(self) -> float:
@@ -163,10 +179,11 @@ class Refiner:
         t1 = time.perf_counter()
         depth = self.camera.local_depth() if self.camera is not None else np.zeros((64, 64), np.float32)
         t2 = time.perf_counter()
-        f = features(frame.left_m, frame.right_m, self.area_threshold_m)
+        left_m, right_m = self.tare.apply(frame.left_m, frame.right_m)
+        f = features(left_m, right_m, self.tare.threshold_m)
         decision = self.schedule.update(f, self._step)
         state = self.arm.state()
-        obs = self.builder.build(depth_m=depth, left_m=frame.left_m, right_m=frame.right_m, f=f, decision=decision,
+        obs = self.builder.build(depth_m=depth, left_m=left_m, right_m=right_m, f=f, decision=decision,
                                  residual=self.envelope.residual, opening_m=state.finger_width_m, step=self._step)
         self._obs_latency = {"tactile_s": t1 - t0, "depth_s": t2 - t1, "preprocess_s": time.perf_counter() - t2}
         return obs
@@ -227,7 +244,7 @@ class Refiner:
             self._hold_for(self.timing.final_close_s)
             self._phase = Phase.POST_CLOSE
             frame = self.tactile.read()
-            self.post_close_features = features(frame.left_m, frame.right_m, self.area_threshold_m)
+            self.post_close_features = features(*self.tare.apply(frame.left_m, frame.right_m), self.tare.threshold_m)
             self.post_close_ready = post_close_ready(self.post_close_features)
             self._phase = Phase.LIFT
             self._lift()

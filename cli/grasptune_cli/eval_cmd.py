@@ -82,7 +82,15 @@ def eval_command(
     resume: Optional[Path] = typer.Option(None, help="Continue the interrupted run stored in this directory."),
     tactile_res: str = typer.Option("200x350", help="Simulated tactile resolution: 200x350 or 100x175."),
     objects: Optional[Path] = typer.Option(None, help="Folder of <category>.obj/.stl meshes replacing the catalogue."),
-    grip_force: float = typer.Option(10.0, help="Grip force limit (N)."),
+    grip_force: float = typer.Option(10.0, help="Grip force limit (N) in a world that does not draw one per trial "
+                                     "(ideal); the realistic world draws it in the gripper's range."),
+    world: str = typer.Option("realistic", help="Simulated world: realistic (one noisy camera, per-trial physics, "
+                              "Robotiq 2F-85, noisy tactile) or ideal (the world of runs before 2026-12-16)."),
+    views: Optional[int] = typer.Option(None, help="Fused proposal cameras (default: the world's; realistic 1, "
+                                        "ideal 6). VGN's own protocol fuses 6."),
+    oracle_error: Optional[str] = typer.Option(None, help="Oracle error model: realistic (heavy-tailed, centred on "
+                                               "what the camera sees) or centred (true centre of mass, no error). "
+                                               "Default: the world's."),
     episode_timeout: float = typer.Option(300.0, help="Seconds one controller's episode may take before it is "
                                           "recorded as an error and the run goes on (0 = no limit)."),
     weights: Optional[str] = typer.Option(None, help="Generator weights (file or models folder)."),
@@ -119,7 +127,7 @@ def eval_command(
             config = _build(out, protocol, preset, generator, controllers, classes, occlusion, trials, seed, seeds,
                             folds, ablations, train_preset, data, objects_dir, noise_mm=noise_mm, noise_deg=noise_deg,
                             tactile_shape=_shape(tactile_res), grip_force_n=grip_force, weights=weights,
-                            episode_timeout_s=episode_timeout,
+                            episode_timeout_s=episode_timeout, world=world, views=views, oracle_error=oracle_error,
                             checkpoint=str(Path(checkpoint).resolve()) if checkpoint else None)
             _check_components(config)
             store = ResultsStore(out)

@@ -14,6 +14,10 @@ from ..errors import InvalidInputError
 PROTOCOLS = ("main", "heldout", "ablation")
 LEARNED_POLICY = "grasptune"  # the registered policy whose checkpoint the heldout/ablation protocols train
 TACTILE_SHAPES = ((200, 350), (100, 175))
+# names of grasptune_sdk.sim.world_config.WORLDS / ORACLE_ERRORS (kept here so the config imports no MuJoCo;
+# tests/sim/test_world_config.py checks they agree)
+WORLD_NAMES = ("realistic", "ideal")
+ORACLE_ERROR_NAMES = ("realistic", "centred")
 
 
 @dataclass(frozen=True)
@@ -61,6 +65,9 @@ class EvalConfig:
     weights: str | None = None
     checkpoint: str | None = None
     episode_timeout_s: float = 300.0  # one controller's episode; a hung one becomes an error row (0 = off)
+    world: str = "realistic"  # a named simulated world (grasptune_sdk.sim.world_config)
+    views: int | None = None  # fused proposal cameras (None: the world's; realistic 1, ideal 6)
+    oracle_error: str | None = None  # oracle error model (None: the world's; realistic | centred)
     protocol: str = "main"
     preset: str | None = None
     folds: dict[str, tuple[str, ...]] = field(default_factory=dict)
@@ -105,6 +112,12 @@ class EvalConfig:
             raise InvalidInputError("episode_timeout_s", self.episode_timeout_s, "0 (off) or [1, 86400] seconds")
         if tuple(self.tactile_shape) not in TACTILE_SHAPES:
             raise InvalidInputError("tactile_shape", self.tactile_shape, "(200, 350) or (100, 175)")
+        if self.world not in WORLD_NAMES:
+            raise InvalidInputError("world", self.world, " | ".join(WORLD_NAMES))
+        if self.views is not None and not 1 <= self.views <= 64:
+            raise InvalidInputError("views", self.views, "1..64 proposal cameras")
+        if self.oracle_error is not None and self.oracle_error not in ORACLE_ERROR_NAMES:
+            raise InvalidInputError("oracle_error", self.oracle_error, " | ".join(ORACLE_ERROR_NAMES))
 
     @property
     def generator(self) -> str:
@@ -140,5 +153,6 @@ class EvalConfig:
             if key in d:
                 d[key] = tuple(d[key])
         d["folds"] = {k: tuple(v) for k, v in (d.get("folds") or {}).items()}
+        d.setdefault("world", "ideal")  # runs written before worlds existed ran in what is now the ideal world
         d["train"] = TrainSpec.from_json(d["train"]) if d.get("train") else None
         return cls(**d)

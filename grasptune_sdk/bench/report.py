@@ -45,6 +45,9 @@ def _intro(summary: dict, config) -> list[Block]:
         f"{', '.join(config.generators)}; controllers {', '.join(config.controllers)}; {config.trials} trial(s) per "
         f"(class, occlusion) cell; base seed(s) {', '.join(map(str, config.seeds))}; oracle noise {config.noise_mm} mm / "
         f"{config.noise_deg} deg; tactile {config.tactile_shape[0]}x{config.tactile_shape[1]}.",
+        f"World `{config.world}`; proposal cameras {config.views or 'the world default'}; oracle error "
+        f"{config.oracle_error or 'the world default'}; unholdable draws (2 mu F < m g) among admitted trials "
+        f"{p.get('unholdable', 0)}; admitted proposals the true geometry rejects {p.get('truth_collisions', 0)}.",
         f"Trials {p['trials']}; with an admitted proposal {p['trials_with_admitted']}; proposals produced "
         f"{p['produced']}, admitted {p['admitted_total']}; errored episodes {p['errors']}.",
         "Rates are P(stable hold | proposal admitted), in %, with normal-approximation 95 % intervals; "

@@ -29,7 +29,8 @@ from .config import EvalConfig
 from .plan import Trial, bind
 
 _WORKER: "TrialWorker | None" = None  # one per local worker process
-PROPOSAL_INFO = ("n_proposals", "n_admitted", "top_to_object_m", "occlusion_achieved", "screen_reason")
+PROPOSAL_INFO = ("n_proposals", "n_admitted", "top_to_object_m", "occlusion_achieved", "screen_reason", "draw",
+                 "truth_screen")
 
 
 def build_component(registry, kind: str, name: str, config: EvalConfig):
@@ -48,7 +49,7 @@ class TrialWorker:
         self.config, self.run_dir = config, Path(run_dir)
         self.registry = build_registry()
         self.world = SimWorld(tactile_shape=tuple(config.tactile_shape), objects_dir=config.objects_dir,
-                              grip_force_n=config.grip_force_n)
+                              grip_force_n=config.grip_force_n, world=config.world, views=config.views)
         self._sources: dict[str, Any] = {}
         self._policies: dict[tuple[str, str | None], Any] = {}
 
@@ -90,15 +91,18 @@ class TrialWorker:
             "top_to_object_m": _box_distance(admitted.pose[:3, 3], surface) if admitted is not None else None,
             "occlusion_achieved": float(getattr(scene, "occlusion_achieved", float("nan"))),
             "screen_reason": reasons[0] if (reasons and admitted is None) else "",
+            "draw": self.world.physics.to_json(),
+            # what the true geometry says of the admitted proposal (the screen itself saw only the camera's cloud)
+            "truth_screen": self.world.screen_truth(admitted).reason if admitted is not None else None,
         }
         return admitted, info
 
     def execute(self, trial: Trial, policy, proposal: GraspProposal) -> Outcome:
         from ..sim import EpisodeSpec
 
-        self.world.reset(EpisodeSpec(category=trial.category, seed=trial.seed, occlusion=trial.occlusion))
+        scene = self.world.reset(EpisodeSpec(category=trial.category, seed=trial.seed, occlusion=trial.occlusion))
         refiner = Refiner(self.world.arm, self.world.tactile, policy, self.world.camera,
-                          grip_force_n=self.config.grip_force_n, judge=self.world.judge_hold)
+                          grip_force_n=scene.grip_force_n, judge=self.world.judge_hold)
         return refiner.execute(proposal)
 
     def run_trial(self, trial: Trial, controllers: list[str], recorded: dict | None = None) -> list[dict[str, Any]]:

@@ -91,6 +91,9 @@ def _proposals(rows: list[dict]) -> dict[str, Any]:
         "admitted_total": sum(int(r.get("n_admitted") or 0) for r in trials),
         "trials_with_admitted": sum(int(bool(r.get("admitted"))) for r in trials),
         "errors": sum(int(bool(r.get("error"))) for r in rows),
+        # draws no grasp can hold (2 mu F < m g) and admitted proposals the true geometry would have rejected
+        "unholdable": sum(1 for r in trials if r.get("admitted") and (r.get("draw") or {}).get("holdable") is False),
+        "truth_collisions": sum(1 for r in trials if r.get("admitted") and r.get("truth_screen") not in (None, "admitted")),
     }
 
 
@@ -148,4 +151,7 @@ def format_table(summary: dict[str, Any]) -> str:
     lines.append(f"trials {p['trials']}, with an admitted proposal {p['trials_with_admitted']}, "
                  f"proposals produced {p['produced']}, admitted {p['admitted_total']}, top admitted within 3 cm of the object "
                  f"{p['top_within_3cm']}, errors {p['errors']}")
+    if p.get("unholdable") or p.get("truth_collisions"):
+        lines.append(f"admitted trials whose draw no grasp can hold (2 mu F < m g): {p['unholdable']}; admitted "
+                     f"proposals the true geometry would have rejected: {p['truth_collisions']}")
     return "\n".join(lines)

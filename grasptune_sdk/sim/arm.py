@@ -4,6 +4,10 @@
 position-servo targets on the mount-frame x/y/z slides and yaw hinge (see :mod:`.hand`), so every TCP target
 must be a translation plus a yaw about the mount's z of the last ``move_free`` pose: tilt is dropped, as
 residuals never command it. ``sync`` advances one 10 ms control period (5 physics steps, sensors off).
+
+The fingers follow the world's gripper model (:class:`~.world_config.GripperModel`): with a speed limit the
+finger servo targets ramp toward the commanded opening at most that fast (a Robotiq 2F-85: 150 mm/s of
+opening), instead of jumping to it; coupled fingers are tied by an equality constraint in the model.
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..geometry import invert, is_rotation, make_pose, rot_z, translation
-from ..types import BUILTIN_GRIPPER, SIM_ACTION_SCALE, ArmState
+from ..types import SIM_ACTION_SCALE, ArmState, GripperSpec
 from .hand import SLIDE_RANGE_M
 from .scene import SUBSTEPS_PER_CONTROL, TIMESTEP_S
 
@@ -53,10 +57,18 @@ class SimArm:
     requires: ClassVar[tuple[str, ...]] = ("mujoco",)
     action_scale = SIM_ACTION_SCALE
     control_period_s = TIMESTEP_S * SUBSTEPS_PER_CONTROL
-    gripper_spec = BUILTIN_GRIPPER
 
     def __init__(self, world: "SimWorld") -> None:
         self._world = world
+        self._target_q = 0.0  # commanded half-opening per finger (metres)
+
+    @property
+    def gripper_spec(self) -> GripperSpec:
+        return self._world.gripper.spec
+
+    def reset_fingers(self, width_m: float) -> None:
+        """The world's reset placed both fingers at ``width_m``: the command starts there."""
+        self._target_q = width_m / 2.0
 
     # -- commands ---------------------------------------------------------------------------------------
     def move_free(self, pose_base: np.ndarray) -> None:
@@ -89,21 +101,30 @@ class SimArm:
 
     def command_fingers(self, width_m: float, force_n: float) -> None:
         """Open/close both fingers toward a pad-to-pad opening ``width_m`` with at most ``force_n`` each."""
-        opening = BUILTIN_GRIPPER.max_opening_m
+        w = self._world
+        opening = w.gripper.spec.max_opening_m
+        max_force = max(MAX_GRIP_FORCE_N, w.gripper.force_range_n[1])
         width, force = float(width_m), float(force_n)
         if not (math.isfinite(width) and 0.0 <= width <= opening + 1e-9):
             raise InvalidInputError("width_m", width_m, f"[0, {opening}] metres")
-        if not (math.isfinite(force) and 0.0 < force <= MAX_GRIP_FORCE_N):
-            raise InvalidInputError("force_n", force_n, f"(0, {MAX_GRIP_FORCE_N}] newtons")
-        w = self._world
+        if not (math.isfinite(force) and 0.0 < force <= max_force):
+            raise InvalidInputError("force_n", force_n, f"(0, {max_force:g}] newtons")
+        self._target_q = min(width, opening) / 2.0
         for act in w.ids.act_fingers:
-            w.data.ctrl[act] = min(width, opening) / 2.0
+            if w.gripper.max_speed_m_s is None:
+                w.data.ctrl[act] = self._target_q
             w.model.actuator_forcerange[act] = (-force, force)
 
     def sync(self) -> None:
         """Advance one control period: 5 physics steps of 2 ms with the tactile sensor disabled."""
-        m, d = self._world.model, self._world.data
+        w = self._world
+        m, d = w.model, w.data
+        speed = w.gripper.max_speed_m_s
+        step_q = None if speed is None else speed / 2.0 * m.opt.timestep  # each finger moves half the opening
         for _ in range(SUBSTEPS_PER_CONTROL):
+            if step_q is not None:
+                for act in w.ids.act_fingers:
+                    d.ctrl[act] += float(np.clip(self._target_q - d.ctrl[act], -step_q, step_q))
             mujoco.mj_step(m, d)
 
     def stop(self) -> None:
@@ -115,6 +136,7 @@ class SimArm:
         d.ctrl[ids.act_hand] = d.qpos[ids.hand_qpos]
         for act, adr in zip(ids.act_fingers, ids.finger_qpos):
             d.ctrl[act] = d.qpos[adr]
+        self._target_q = float(d.qpos[ids.finger_qpos[0]])
 
     def close(self) -> None:
         """Stop; the world owns (and closes) the simulation itself."""

@@ -20,11 +20,13 @@ import mujoco
 import numpy as np
 
 from .hand import GROUP_HAND, GROUP_OCCLUDER, GROUP_SCENE
+from .sensor_models import apply_depth_noise
 
 if TYPE_CHECKING:  # pragma: no cover
     from .world import SimWorld
 
 LOCAL_DEPTH_SIZE = 64
+WRIST_NOISE_STREAM = 0x3D17
 FAR_M = 3.0
 WORKSPACE_SIZE_M = 0.3
 TABLE_IN_WORKSPACE_M = 0.05  # VGN puts the table plane 5 cm above the cube's bottom face
@@ -171,7 +173,8 @@ def place_camera(model: mujoco.MjModel, data: mujoco.MjData, cam_id: int, T_worl
 
 
 class WristDepthCamera:
-    """The policy's local depth view D_t: (64, 64) float32 metres from the hand-mounted camera.
+    """The policy's local depth view D_t: (64, 64) float32 metres from the hand-mounted camera (with the
+    world's wrist-depth noise, seeded per episode).
 
     The camera sits at the palm centre looking along the TCP +z (approach), image right = TCP +y (toward the
     right finger), image up = TCP +x; 60 degree field of view; fingers and scene visible, occluders not.
@@ -183,13 +186,20 @@ class WristDepthCamera:
     def __init__(self, world: "SimWorld") -> None:
         self._world = world
         self._option = scene_option(*WRIST_GROUPS)
+        self._rng = np.random.default_rng(0)
+
+    def begin_episode(self, seed: int) -> None:
+        """Seed this episode's depth noise (called by the world's ``reset``)."""
+        self._rng = np.random.default_rng([int(seed), WRIST_NOISE_STREAM])
 
     def local_depth(self) -> np.ndarray:
         w = self._world
         mujoco.mj_kinematics(w.model, w.data)  # poses of this instant, not of the last substep's start
         mujoco.mj_camlight(w.model, w.data)
         renderer = w.renderer(LOCAL_DEPTH_SIZE, LOCAL_DEPTH_SIZE)
-        return render_depth(renderer, w.data, w.ids.wrist_camera, self._option)
+        depth = render_depth(renderer, w.data, w.ids.wrist_camera, self._option)
+        noise = w.config.wrist_depth_noise
+        return depth if noise is None else apply_depth_noise(depth, noise, self._rng)
 
     def close(self) -> None:
         """Nothing to release: the world owns the renderers."""

@@ -12,9 +12,10 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from .occlusion import OccluderPlacement
+from .physics_draw import PhysicsDraw
 
 SPAWN_JITTER_M = 0.03  # object x, y uniform in +-3 cm around the workspace centre
-FRICTION_RANGE = (0.8, 1.0)
+FRICTION_RANGE = (0.8, 1.0)  # the ideal world's pad-object range; each world names its own (world_config)
 MASS_SCALE_RANGE = (0.88, 1.12)  # +-12 % around the YCB mass
 MAX_OCCLUSION = 0.6
 
@@ -56,6 +57,8 @@ class SceneInfo:
     object_source: str
     table_height_m: float = 0.0
     workspace_origin: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    physics: PhysicsDraw | None = None
+    world: str = "ideal"
 
 
 @dataclass(frozen=True)
@@ -69,8 +72,9 @@ class EpisodeDraw:
     rng: np.random.Generator
 
 
-def draw_episode(spec: EpisodeSpec, categories: tuple[str, ...]) -> EpisodeDraw:
-    """Validate ``spec`` and draw its randomisation from its seed."""
+def draw_episode(spec: EpisodeSpec, categories: tuple[str, ...],
+                 friction_range: tuple[float, float] = FRICTION_RANGE) -> EpisodeDraw:
+    """Validate ``spec`` and draw its randomisation from its seed (pad-object friction from ``friction_range``)."""
     if spec.category not in categories:
         raise InvalidInputError("category", spec.category, ", ".join(categories))
     if not (0.0 <= float(spec.occlusion) <= MAX_OCCLUSION):
@@ -78,7 +82,7 @@ def draw_episode(spec: EpisodeSpec, categories: tuple[str, ...]) -> EpisodeDraw:
     rng = np.random.default_rng([int(spec.seed), 0x5EED])
     xy = rng.uniform(-SPAWN_JITTER_M, SPAWN_JITTER_M, size=2)
     yaw = float(rng.uniform(-math.pi, math.pi))
-    friction = float(rng.uniform(*FRICTION_RANGE)) if spec.friction is None else float(spec.friction)
+    friction = float(rng.uniform(*friction_range)) if spec.friction is None else float(spec.friction)
     mass_scale = float(rng.uniform(*MASS_SCALE_RANGE)) if spec.mass_scale is None else float(spec.mass_scale)
     if not (math.isfinite(friction) and 0.05 <= friction <= 2.0):
         raise InvalidInputError("friction", spec.friction, "[0.05, 2.0]")

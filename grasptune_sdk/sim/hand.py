@@ -32,10 +32,16 @@ HAND_MASS_KG = 0.5
 SLIDE_RANGE_M = 0.30  # how far the TCP may servo from the mount pose (lift + envelope fit easily)
 WRIST_CAMERA_FOVY_DEG = 60.0
 PAD_THICKNESS_M = 0.002
+COUPLING = '<equality><joint name="finger_coupling" joint1="finger_right" joint2="finger_left" polycoef="0 1 0 0 0"/></equality>'
 
 
-def hand_xml(tactile_shape: tuple[int, int], grip_force_n: float, gripper: GripperSpec = BUILTIN_GRIPPER) -> str:
-    """The ``mount``/``hand``/finger bodies (worldbody children) as an MJCF fragment."""
+def hand_xml(tactile_shape: tuple[int, int], grip_force_n: float, gripper: GripperSpec = BUILTIN_GRIPPER,
+             coupled: bool = False) -> str:
+    """The ``mount``/``hand``/finger bodies (worldbody children) as an MJCF fragment.
+
+    ``coupled`` ties the two finger joints together (``q_right = q_left``), as a parallel gripper's linkage
+    does: the finger that touches first pushes the object toward the centre instead of waiting for the other.
+    """
     half_w, half_l = gripper.pad_width_m / 2, gripper.pad_length_m / 2
     tip_z, palm_z = gripper.pad_offset_m, -gripper.palm_to_pad_centre_m
     finger_half_z = (tip_z - palm_z) / 2
@@ -86,6 +92,7 @@ def hand_xml(tactile_shape: tuple[int, int], grip_force_n: float, gripper: Gripp
   <contact>
     <exclude body1="finger_left" body2="finger_right"/>
   </contact>
+  {COUPLING if coupled else ""}
   <actuator>
     <position name="hand_x" joint="hand_x" kp="{SLIDE_KP}" kv="{SLIDE_KV}" ctrlrange="-{SLIDE_RANGE_M} {SLIDE_RANGE_M}"/>
     <position name="hand_y" joint="hand_y" kp="{SLIDE_KP}" kv="{SLIDE_KV}" ctrlrange="-{SLIDE_RANGE_M} {SLIDE_RANGE_M}"/>

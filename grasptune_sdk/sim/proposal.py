@@ -1,8 +1,8 @@
 """The proposal stage's rendering: occluder placement for a nominal coverage, and depth views.
 
 Both work on a world's model/data through the world-fixed ``proposal`` camera, re-posed per view.
-View 0 of :func:`~.depth.circle_camera_poses` is the primary camera: single-view generators should use it,
-and the occluder is sized for it (a multi-view fusion sees around the occluder from the other views).
+View 0 of :func:`~.depth.circle_camera_poses` is the primary camera: the realistic world's generators see only
+it, and the occluder is sized for it (a multi-view fusion, ``--views 6``, sees around the occluder).
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from .depth import (PROPOSAL_GROUPS, intrinsics, place_camera, render_depth, render_segmentation,
+from .depth import (PROPOSAL_GROUPS, ProposalViews, intrinsics, place_camera, render_depth, render_segmentation,
                     scene_option)
 from .occlusion import OccluderPlacement, apply_occluder, coverage_of, plan_occluder
 from .scene import SceneIds
@@ -42,3 +42,20 @@ def render_views(model: mujoco.MjModel, data: mujoco.MjData, ids: SceneIds, rend
         place_camera(model, data, ids.proposal_camera, T, renderer.height, focal_px)
         depth.append(render_depth(renderer, data, ids.proposal_camera, opt))
     return np.stack(depth)
+
+
+def visible_object_points(model: mujoco.MjModel, data: mujoco.MjData, ids: SceneIds, renderer: mujoco.Renderer,
+                          views: ProposalViews, view: int = 0) -> np.ndarray:
+    """(N, 3) base-frame points of ``views`` (as returned, noise included) on pixels where the object shows.
+
+    The mask is the renderer's segmentation (a perfect instance mask): the oracle's stand-in for "the object
+    points a generator's segmentation would hand it".
+    """
+    h, w = views.depth_m.shape[1:]
+    if (renderer.height, renderer.width) != (h, w):
+        raise ValueError(f"renderer is {renderer.width}x{renderer.height}, views are {w}x{h}")
+    place_camera(model, data, ids.proposal_camera, views.T_world_camera[view], h, float(views.K[0, 0]))
+    seg = render_segmentation(renderer, data, ids.proposal_camera, scene_option(*PROPOSAL_GROUPS))
+    masked = ProposalViews(np.where(np.isin(seg, ids.object_geoms), views.depth_m[view], 0.0)[None],
+                           views.K, views.T_world_camera[view:view + 1], views.workspace_origin)
+    return masked.view_points(0)

@@ -15,14 +15,12 @@ import numpy as np
 from ..types import BUILTIN_GRIPPER
 from .catalogue import GeomPart, ObjectModel, part_volume_m3
 from .hand import GROUP_OCCLUDER, GROUP_SCENE, hand_xml
+from .world_config import IDEAL, WorldConfig
 
 TIMESTEP_S = 0.002
 SUBSTEPS_PER_CONTROL = 5
 TABLE_HALF_SIZE_M = (0.40, 0.40, 0.02)
-TABLE_FRICTION = 0.8
-# Rolling resistance (condim 6) on the table only: without it round objects keep rocking or rolling on the
-# table after the spawn drop (an ellipsoid strawberry rolled 80 degrees in 2 s). Pad contacts stay condim 4.
-TABLE_ROLLING_M = 0.0005
+TABLE_FRICTION = 0.8  # per-trial in a realistic world (physics_draw); rolling resistance per world (world_config)
 PROPOSAL_MAX_SIZE = (640, 480)  # largest proposal-camera image (width, height) the offscreen buffer allows
 
 _KIND = {
@@ -35,9 +33,13 @@ _KIND = {
 }
 
 
-def _base_xml(tactile_shape: tuple[int, int], grip_force_n: float) -> str:
+def _base_xml(tactile_shape: tuple[int, int], grip_force_n: float, world: WorldConfig) -> str:
     w, h = PROPOSAL_MAX_SIZE
     tx, ty, tz = TABLE_HALF_SIZE_M
+    # A world that draws the table's friction gives the table priority, so object-table contacts use the drawn
+    # value instead of MuJoCo's default max() of the pair (which would let the object's friction win).
+    priority = ' priority="2"' if world.table_friction_range is not None else ""
+    gripper = world.gripper
     return f"""
 <mujoco model="grasptune">
   <compiler angle="radian" autolimits="true"/>
@@ -49,14 +51,14 @@ def _base_xml(tactile_shape: tuple[int, int], grip_force_n: float) -> str:
   </visual>
   <worldbody>
     <light pos="0 0 1.5" dir="0 0 -1" directional="true"/>
-    <geom name="table" type="box" size="{tx} {ty} {tz}" pos="0 0 {-tz}" condim="6"
-          friction="{TABLE_FRICTION} 0.005 {TABLE_ROLLING_M}"
+    <geom name="table" type="box" size="{tx} {ty} {tz}" pos="0 0 {-tz}" condim="6"{priority}
+          friction="{TABLE_FRICTION} 0.005 {world.table_rolling_m:g}"
           group="{GROUP_SCENE}" rgba="0.75 0.7 0.6 1"/>
     <camera name="proposal" pos="0 0 1" xyaxes="1 0 0 0 1 0"/>
     <geom name="occluder" type="box" size="0.01 0.01 0.002" pos="0 0 -5" contype="0" conaffinity="0"
           group="{GROUP_OCCLUDER}" rgba="0.9 0.45 0.1 1"/>
   </worldbody>
-  {hand_xml(tactile_shape, grip_force_n)}
+  {hand_xml(tactile_shape, grip_force_n, gripper.spec, gripper.coupled)}
 </mujoco>"""
 
 
@@ -84,12 +86,19 @@ def _add_part(spec: mujoco.MjSpec, body: mujoco.MjsBody, part: GeomPart, index: 
         geom.size = size
 
 
-def build_model(obj: ObjectModel, tactile_shape: tuple[int, int], grip_force_n: float) -> mujoco.MjModel:
-    """Compile the scene for ``obj``; the object body is ``object`` with a free joint, resting pose set later."""
-    spec = mujoco.MjSpec.from_string(_base_xml(tactile_shape, grip_force_n))
+def build_model(obj: ObjectModel, tactile_shape: tuple[int, int], grip_force_n: float,
+                world: WorldConfig = IDEAL) -> mujoco.MjModel:
+    """Compile the scene for ``obj``; the object body is ``object`` with a free joint, resting pose set later.
+
+    In a world that moves the centre of mass, the object body is compiled as not "simple": MuJoCo ties a
+    simple body's inertial frame to its body frame and ignores later ``body_ipos`` edits.
+    """
+    spec = mujoco.MjSpec.from_string(_base_xml(tactile_shape, grip_force_n, world))
     body = spec.worldbody.add_body()
     body.name = "object"
     body.pos = [0.0, 0.0, 0.5]
+    if world.com_offset_sd_m > 0:
+        body.simple = 0
     body.add_freejoint()
     volumes = np.array([part_volume_m3(p) for p in obj.parts])
     for i, (part, vol) in enumerate(zip(obj.parts, volumes)):

@@ -8,6 +8,11 @@ Orientation. MuJoCo re-frames the plate mesh at compile time, so the order of th
 order the plate was described in. :class:`TaxelLayout` therefore reads the compiled taxel positions, expresses
 them in the TCP frame and builds the index map to the documented convention (:mod:`grasptune_sdk.types`):
 rows along TCP +x, columns along TCP +z (palm to fingertip), the same axes for both fingers.
+
+Imperfections. In a world with a :class:`~.world_config.TactileImperfection` each episode draws a gain and an
+offset per pad, a fixed pattern and dead taxels (:class:`~.sensor_models.TactileCorruption`), each read adds
+fresh noise, and ``latency_ticks`` delays what a read returns (the real loop acts on the latest complete
+frame). The ideal world's maps are the exact indentation.
 """
 
 from __future__ import annotations
@@ -20,11 +25,13 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..types import TactileFrame
+from .sensor_models import TactileCorruption
 
 if TYPE_CHECKING:  # pragma: no cover
     from .world import SimWorld
 
 GRID_SHAPES: tuple[tuple[int, int], ...] = ((200, 350), (100, 175))
+NOISE_STREAM = 0x7AC7
 
 
 def _quat_mat(q: np.ndarray) -> np.ndarray:
@@ -82,10 +89,23 @@ class SimTactile:
     def __init__(self, world: "SimWorld") -> None:
         self._world = world
         self._seq = 0
+        self._corruption: TactileCorruption | None = None
+        self._rng = np.random.default_rng(0)
+        self._queue: list[TactileFrame] = []
 
     @property
     def grid_shape(self) -> tuple[int, int]:
         return self._world.tactile_shape
+
+    def begin_episode(self, seed: int) -> None:
+        """Draw this episode's sensor imperfections (called by the world's ``reset``)."""
+        model = self._world.config.tactile
+        self._queue = []
+        if model is None:
+            self._corruption = None
+            return
+        self._rng = np.random.default_rng([int(seed), NOISE_STREAM])
+        self._corruption = TactileCorruption.draw(model, self.grid_shape, self._rng)
 
     def read(self) -> TactileFrame:
         """Run the sensor once on the current state (``mj_forward``; the state does not advance)."""
@@ -98,7 +118,15 @@ class SimTactile:
             m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
         left, right = w.taxel_layouts
         self._seq += 1
-        return TactileFrame(left.extract(d.sensordata), right.extract(d.sensordata), float(d.time), self._seq)
+        maps = (left.extract(d.sensordata), right.extract(d.sensordata))
+        c = self._corruption
+        if c is None:
+            return TactileFrame(maps[0], maps[1], float(d.time), self._seq)
+        frame = TactileFrame(c.apply(0, maps[0], self._rng), c.apply(1, maps[1], self._rng), float(d.time), self._seq)
+        self._queue.append(frame)
+        if len(self._queue) > c.model.latency_ticks + 1:
+            self._queue.pop(0)
+        return self._queue[0]  # the frame latency_ticks reads ago (the oldest kept)
 
     def close(self) -> None:
         """Nothing to release: the world owns the model."""

@@ -25,25 +25,38 @@ class OracleProposals:
     name: ClassVar[str] = "oracle"
     requires: ClassVar[tuple[str, ...]] = ("mujoco", "trimesh")
 
-    def __init__(self, world=None, noise_mm: float = 0.0, noise_deg: float = 0.0, seed: int | None = None) -> None:
+    def __init__(self, world=None, noise_mm: float = 0.0, noise_deg: float = 0.0, seed: int | None = None,
+                 error: str | None = None) -> None:
         self._world = world
         self.noise_mm, self.noise_deg = float(noise_mm), float(noise_deg)
         self._rng = None if seed is None else np.random.default_rng(seed)
+        self.error = self._error_model(error)
+
+    @staticmethod
+    def _error_model(name: str | None):
+        """The named oracle error model (``realistic`` | ``centred``), or None for the world's own."""
+        if name is None:
+            return None
+        from grasptune_sdk.sim.world_config import ORACLE_ERRORS
+
+        if name not in ORACLE_ERRORS:
+            raise InvalidInputError("oracle_error", name, " | ".join(ORACLE_ERRORS))
+        return ORACLE_ERRORS[name]
 
     @classmethod
     def from_eval_config(cls, config) -> "OracleProposals":
-        """Built by the eval runner with the run's oracle noise."""
-        return cls(noise_mm=config.noise_mm, noise_deg=config.noise_deg)
+        """Built by the eval runner with the run's oracle noise and error model."""
+        return cls(noise_mm=config.noise_mm, noise_deg=config.noise_deg, error=config.oracle_error)
 
     def propose_sim(self, world, scene, rng: np.random.Generator) -> list:
         """The benchmark hook: one proposal for ``world``'s current episode, perturbed with ``rng``."""
-        return [world.oracle_proposal(self.noise_mm, self.noise_deg, rng=rng)]
+        return [world.oracle_proposal(self.noise_mm, self.noise_deg, rng=rng, error=self.error)]
 
     def from_scene(self, *_args, **_kwargs) -> list:
         """One proposal for the bound world's current episode (base frame, canonical TCP)."""
         if self._world is None:
             raise InvalidInputError("world", None, "a SimWorld: OracleProposals(world=...)")
-        return [self._world.oracle_proposal(self.noise_mm, self.noise_deg, rng=self._rng)]
+        return [self._world.oracle_proposal(self.noise_mm, self.noise_deg, rng=self._rng, error=self.error)]
 
     def from_file(self, path: str, camera_pose: np.ndarray | None = None) -> list:
         raise InvalidInputError("proposal file", path, "none: the oracle reads the simulator, use propose_sim()")

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import ClassVar
 
 from grasptune_sdk.errors import HardwareError, InvalidInputError
-from grasptune_sdk.types import BUILTIN_GRIPPER, GripperSpec
+from grasptune_sdk.types import ROBOTIQ_2F85_GRIPPER, GripperSpec
 
 from .base import GripperBase, GripperStatus
 from .calibration import ROBOTIQ_2F85, GripperCalibration
@@ -26,8 +26,7 @@ FAULTS = {0x05: "action delayed (activate first)", 0x07: "activation bit not set
           0x0C: "internal fault", 0x0D: "activation fault", 0x0E: "overcurrent", 0x0F: "automatic release completed"}
 OBJ_MOVING, OBJ_CONTACT_OPENING, OBJ_CONTACT_CLOSING, OBJ_AT_TARGET = 0, 1, 2, 3
 STA_ACTIVE = 3
-ROBOTIQ_2F85_SPEC = GripperSpec(name="robotiq-2f85", max_opening_m=0.085, pad_width_m=BUILTIN_GRIPPER.pad_width_m,
-                                pad_length_m=BUILTIN_GRIPPER.pad_length_m)
+ROBOTIQ_2F85_SPEC = ROBOTIQ_2F85_GRIPPER
 
 
 def load_calibration(calibration: GripperCalibration | str | Path | None, default: GripperCalibration) -> GripperCalibration:

@@ -207,8 +207,9 @@ class AntipodalAdapter:
         return pts[np.sort(np.concatenate([keep_above, keep_below]))]
 
     def propose_sim(self, world, scene, rng: np.random.Generator) -> list[GraspProposal]:
-        """The benchmark hook: grasps on the cloud fused from ``world.proposal_views()``, table at
-        ``scene.table_height_m``; the seed is drawn from ``rng``."""
+        """The benchmark hook: grasps on the cloud of ``world.proposal_views()`` (fused when the world has
+        several cameras), table at ``scene.table_height_m``, for the world's gripper; the seed is drawn from ``rng``."""
+        self.gripper = world.gripper.spec  # proposals for the gripper that executes them
         cloud = world.proposal_views().point_cloud(stride=2)
         return self.from_points(cloud, rng_seed=int(rng.integers(2**31)), table_height_m=float(scene.table_height_m))
 

@@ -96,11 +96,13 @@ class ContactGraspNetAdapter:
         ))
 
     def propose_sim(self, world, scene, rng: np.random.Generator) -> list[GraspProposal]:
-        """The benchmark hook: the network on the cloud fused from ``world.proposal_views()``, best first.
+        """The benchmark hook: the network on the cloud of ``world.proposal_views()`` (one view in the
+        realistic world, fused with ``--views N``), best first, for the world's gripper.
 
-        The fused cloud comes in pixel order; it is shuffled with ``rng`` first because the network's
+        The cloud comes in pixel order; it is shuffled with ``rng`` first because the network's
         lowest-index neighbour cap expects the random point order it was trained on. ``scene`` is unused.
         """
+        self.gripper = world.gripper.spec  # proposals for the gripper that executes them
         cloud = world.proposal_views().point_cloud(stride=2)
         proposals = self.from_points(cloud[rng.permutation(len(cloud))])
         return sorted(proposals, key=lambda g: -g.score)

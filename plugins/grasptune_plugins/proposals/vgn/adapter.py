@@ -109,11 +109,13 @@ class VGNAdapter:
         return self.from_tsdf(integrate(views), T_base_world)
 
     def propose_sim(self, world, scene, rng: np.random.Generator) -> list[GraspProposal]:
-        """The benchmark hook: VGN on ``world.proposal_views()`` (VGN's own six-camera layout), best first.
+        """The benchmark hook: VGN on ``world.proposal_views()`` (the world's cameras: one noisy view in the
+        realistic world, VGN's own six-camera layout with ``--views 6``), best first, for the world's gripper.
 
         ``world``/``scene`` are duck-typed (a SimWorld and its SceneInfo); VGN is deterministic, so ``rng``
         is unused.
         """
+        self.gripper = world.gripper.spec  # proposals for the gripper that executes them
         views = world.proposal_views()
         return self.from_views(views.depth_m, views.K, views.T_world_camera, views.workspace_origin)
 
