@@ -45,7 +45,7 @@ class CollectConfig:
     objects_dir: str | None = None
     max_attempts_per_class: int = 400
     generators: tuple[str, ...] = ("oracle",)
-    world: str = "realistic"  # the simulated world demonstrations are collected in (grasptune_sdk.sim.world_config)
+    world: str = "realistic"  # the simulated world demonstrations are collected in (grasptune_sdk.world_config)
 
     def __post_init__(self) -> None:
         if self.per_class < 1:

@@ -40,7 +40,7 @@ class GripperSpec:
 
 BUILTIN_GRIPPER = GripperSpec()
 # Robotiq 2F-85 (85 mm stroke) carrying the same 20 x 35 mm tactile pads: the hardware path's default gripper
-# and the realistic simulated world's (grasptune_sdk.sim.world_config).
+# and the realistic simulated world's (grasptune_sdk.world_config).
 ROBOTIQ_2F85_GRIPPER = GripperSpec(name="robotiq-2f85", max_opening_m=0.085)
 
 

@@ -10,14 +10,11 @@ from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 from ..errors import InvalidInputError
+from ..world_config import ORACLE_ERRORS, world_config
 
 PROTOCOLS = ("main", "heldout", "ablation")
 LEARNED_POLICY = "grasptune"  # the registered policy whose checkpoint the heldout/ablation protocols train
 TACTILE_SHAPES = ((200, 350), (100, 175))
-# names of grasptune_sdk.sim.world_config.WORLDS / ORACLE_ERRORS (kept here so the config imports no MuJoCo;
-# tests/sim/test_world_config.py checks they agree)
-WORLD_NAMES = ("realistic", "ideal")
-ORACLE_ERROR_NAMES = ("realistic", "centred")
 
 
 @dataclass(frozen=True)
@@ -65,7 +62,7 @@ class EvalConfig:
     weights: str | None = None
     checkpoint: str | None = None
     episode_timeout_s: float = 300.0  # one controller's episode; a hung one becomes an error row (0 = off)
-    world: str = "realistic"  # a named simulated world (grasptune_sdk.sim.world_config)
+    world: str = "realistic"  # a named simulated world (grasptune_sdk.world_config), e.g. ideal, ideal+friction
     views: int | None = None  # fused proposal cameras (None: the world's; realistic 1, ideal 6)
     oracle_error: str | None = None  # oracle error model (None: the world's; realistic | centred)
     protocol: str = "main"
@@ -112,12 +109,11 @@ class EvalConfig:
             raise InvalidInputError("episode_timeout_s", self.episode_timeout_s, "0 (off) or [1, 86400] seconds")
         if tuple(self.tactile_shape) not in TACTILE_SHAPES:
             raise InvalidInputError("tactile_shape", self.tactile_shape, "(200, 350) or (100, 175)")
-        if self.world not in WORLD_NAMES:
-            raise InvalidInputError("world", self.world, " | ".join(WORLD_NAMES))
+        world_config(self.world)  # raises InvalidInputError naming the world and the accepted names
         if self.views is not None and not 1 <= self.views <= 64:
             raise InvalidInputError("views", self.views, "1..64 proposal cameras")
-        if self.oracle_error is not None and self.oracle_error not in ORACLE_ERROR_NAMES:
-            raise InvalidInputError("oracle_error", self.oracle_error, " | ".join(ORACLE_ERROR_NAMES))
+        if self.oracle_error is not None and self.oracle_error not in ORACLE_ERRORS:
+            raise InvalidInputError("oracle_error", self.oracle_error, " | ".join(ORACLE_ERRORS))
 
     @property
     def generator(self) -> str:

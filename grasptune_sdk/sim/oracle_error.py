@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..geometry import make_pose, matrix_from_rotvec, rot_z, translation
-from .world_config import OracleError
+from ..world_config import OracleError
 
 ERROR_STREAM = 0x0E77
 MIN_WIDTH_M = 0.005

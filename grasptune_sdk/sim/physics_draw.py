@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from .scene import TABLE_FRICTION
-from .world_config import WorldConfig
+from ..world_config import WorldConfig
 
 GRAVITY_M_S2 = 9.81
 IDEAL_TORSION_M = 0.005  # MuJoCo's torsional coefficient: a contact-patch diameter, metres

@@ -15,7 +15,7 @@ import numpy as np
 from ..types import BUILTIN_GRIPPER
 from .catalogue import GeomPart, ObjectModel, part_volume_m3
 from .hand import GROUP_OCCLUDER, GROUP_SCENE, hand_xml
-from .world_config import IDEAL, WorldConfig
+from ..world_config import IDEAL, WorldConfig
 
 TIMESTEP_S = 0.002
 SUBSTEPS_PER_CONTROL = 5

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from .world_config import DepthNoise, TactileImperfection
+from ..world_config import DepthNoise, TactileImperfection
 
 
 def apply_depth_noise(depth_m: np.ndarray, noise: DepthNoise, rng: np.random.Generator) -> np.ndarray:

@@ -35,7 +35,7 @@ from .sensor_models import apply_depth_noise
 from .settle import SettleCache, settle
 from .shapes import lowest_point_m, surface_points
 from .tactile import SimTactile, TaxelLayout, check_grid_shape
-from .world_config import OracleError, WorldConfig, world_config
+from ..world_config import OracleError, WorldConfig, world_config
 
 PARK_POSE_BASE = np.array([[1.0, 0, 0, 0], [0, -1.0, 0, 0], [0, 0, -1.0, 0.45], [0, 0, 0, 1]])  # top-down, high
 MODEL_CACHE_SIZE = 4

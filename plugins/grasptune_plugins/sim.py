@@ -37,7 +37,7 @@ class OracleProposals:
         """The named oracle error model (``realistic`` | ``centred``), or None for the world's own."""
         if name is None:
             return None
-        from grasptune_sdk.sim.world_config import ORACLE_ERRORS
+        from grasptune_sdk.world_config import ORACLE_ERRORS
 
         if name not in ORACLE_ERRORS:
             raise InvalidInputError("oracle_error", name, " | ".join(ORACLE_ERRORS))

@@ -1,14 +1,18 @@
 """Named simulated worlds: what the proposal camera, the physics, the gripper and the sensors are like.
 
 A :class:`WorldConfig` is fixed for a :class:`~grasptune_sdk.sim.SimWorld`'s lifetime; every per-trial draw
-from its ranges comes from the trial seed (:mod:`.physics_draw`), so every controller of a trial sees the same
-world. Two presets:
+from its ranges comes from the trial seed (:mod:`grasptune_sdk.sim.physics_draw`), so every controller of a
+trial sees the same world. Plain data, no MuJoCo: the benchmark config validates world names with it. Two presets:
 
 * ``realistic`` (the default): one noisy RGB-D view for the generators, per-trial friction / torsion / mass /
   centre-of-mass / grip-force variation, a Robotiq 2F-85 (85 mm, coupled fingers, 150 mm/s), tactile maps
   with calibration drift, noise, dead taxels and one tick of latency, an oracle with a heavy-tailed error
   centred on what the camera sees, and screening against the observed cloud.
 * ``ideal``: the world before these changes, reproduced exactly (same seeds, same outcomes).
+
+Names compose, so each change can be measured alone or removed from the whole: ``ideal+friction`` is the
+ideal world with the realistic friction, ``realistic-tactile`` the realistic world with an exact tactile
+sensor (:data:`CHANGES` lists the changes and the fields each one sets).
 
 Every value below and its source is listed in docs/simulation.md ("Worlds"); none was chosen for the success
 rate it produces.
@@ -20,8 +24,8 @@ import math
 from dataclasses import asdict, dataclass, replace
 from typing import Any
 
-from ..errors import InvalidInputError
-from ..types import BUILTIN_GRIPPER, ROBOTIQ_2F85_GRIPPER, GripperSpec
+from .errors import InvalidInputError
+from .types import BUILTIN_GRIPPER, ROBOTIQ_2F85_GRIPPER, GripperSpec
 
 
 @dataclass(frozen=True)
@@ -162,13 +166,39 @@ IDEAL = WorldConfig(
     oracle_error=CENTRED_ORACLE, screen_observed=False)
 WORLDS: dict[str, WorldConfig] = {"realistic": REALISTIC, "ideal": IDEAL}
 DEFAULT_WORLD = "realistic"
+# Each realistic change and the WorldConfig fields it sets (the unit of docs/simulation.md's change-by-change table).
+CHANGES: dict[str, tuple[str, ...]] = {
+    "views": ("proposal_views", "depth_noise"),  # one noisy camera for the generators
+    "friction": ("pad_friction_range", "table_friction_range", "torsion_patch_range_m", "table_rolling_m",
+                 "finger_friction_follows"),
+    "com": ("com_offset_sd_m", "settle_max_s"),
+    "gripper": ("gripper", "grip_force_range_n"),
+    "tactile": ("tactile",),
+    "wrist": ("wrist_depth_noise",),
+    "oracle": ("oracle_error",),
+    "screen": ("screen_observed",),
+}
 
 
 def world_config(name: str | WorldConfig | None = None) -> WorldConfig:
-    """The named world (``realistic`` | ``ideal``), or ``name`` itself when it already is a config."""
+    """The named world, or ``name`` itself when it already is a config.
+
+    A name is a preset (``realistic`` | ``ideal``) optionally followed by changes: ``+change`` takes that
+    change's fields from the realistic world, ``-change`` from the ideal one (``ideal+friction+com``,
+    ``realistic-tactile``).
+    """
     if isinstance(name, WorldConfig):
         return name
-    key = DEFAULT_WORLD if name is None else str(name)
-    if key not in WORLDS:
-        raise InvalidInputError("world", name, " | ".join(WORLDS))
-    return WORLDS[key]
+    text = DEFAULT_WORLD if name is None else str(name).strip()
+    parts = text.replace("-", " -").replace("+", " +").split()
+    if not parts or parts[0] not in WORLDS:
+        raise InvalidInputError("world", name, " | ".join(WORLDS) + ", optionally +change / -change with changes "
+                                + ", ".join(CHANGES))
+    cfg = WORLDS[parts[0]]
+    for token in parts[1:]:
+        change = token[1:]
+        if change not in CHANGES:
+            raise InvalidInputError("world", name, f"changes from: {', '.join(CHANGES)} (e.g. ideal+friction)")
+        source = REALISTIC if token[0] == "+" else IDEAL
+        cfg = replace(cfg, **{f: getattr(source, f) for f in CHANGES[change]})
+    return replace(cfg, name=text) if len(parts) > 1 else cfg
