@@ -158,7 +158,9 @@ class ContactTare:
     """Per-taxel no-contact baseline of both maps (metres) and the area threshold that clears their noise.
 
     ``noise_floor_m`` is the 99.9th percentile of ``|frame - baseline|`` over the frames not used for the
-    baseline; ``threshold_m = max(floor_threshold_m, TARE_FACTOR * noise_floor_m)``.
+    baseline; ``threshold_m = max(floor_threshold_m, TARE_FACTOR * noise_floor_m)``. The baseline is capped at
+    ``floor_threshold_m`` per taxel: a tare removes drift, never a contact that was already there when it was
+    taken (a pad still pressed at the pre-grasp keeps reading as contact).
     """
 
     left_m: np.ndarray | float
@@ -174,15 +176,16 @@ class ContactTare:
         if not maps:
             raise ValueError("a tare needs at least one frame")
         half = max(1, len(maps) // 2)
-        base = [np.mean([np.asarray(p[s], dtype=np.float32) for p in maps[:half]], axis=0) for s in (0, 1)]
+        mean = [np.mean([np.asarray(p[s], dtype=np.float32) for p in maps[:half]], axis=0) for s in (0, 1)]
         rest = maps[half:]
         floor = 0.0
-        if rest:
-            dev = np.concatenate([np.abs(np.asarray(p[s], dtype=np.float32) - base[s]).ravel()
+        if rest:  # the noise: how far later reads stray from the mean (a steady press does not stray)
+            dev = np.concatenate([np.abs(np.asarray(p[s], dtype=np.float32) - mean[s]).ravel()
                                   for p in rest for s in (0, 1)])
             floor = float(np.quantile(dev, TARE_QUANTILE))
         threshold = max(float(floor_threshold_m), TARE_FACTOR * floor)
-        return cls(base[0].astype(np.float32), base[1].astype(np.float32), threshold, floor)
+        cap = np.float32(floor_threshold_m)
+        return cls(np.minimum(mean[0], cap), np.minimum(mean[1], cap), threshold, floor)
 
     def apply(self, left_m: np.ndarray, right_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Both maps against the baseline, never below zero (metres of indentation above the no-contact read)."""

@@ -32,6 +32,10 @@ class ProposalError(InvalidInputError):
     """A :class:`~grasptune_sdk.types.GraspProposal` failed validation."""
 
 
+class NoGraspError(InvalidInputError):
+    """The object has no grasp that fits the gripper (a 97 mm softball in an 85 mm gripper): no proposal, not a bug."""
+
+
 class PluginError(GraspTuneError):
     """A plugin is missing, broken, or its optional dependency is not installed."""
 

@@ -15,7 +15,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from ..errors import InvalidInputError
+from ..errors import InvalidInputError, NoGraspError
 from ..geometry import apply_residual
 from ..types import BUILTIN_GRIPPER, GraspProposal
 from .arm import MAX_GRIP_FORCE_N, SimArm, mat_to_quat
@@ -341,7 +341,7 @@ class SimWorld:
         spec = self.gripper.spec
         grasp = oracle_grasp(pts, centre, table_z=0.0, gripper=spec)
         if grasp is None:
-            raise InvalidInputError("object", self.scene.category,
+            raise NoGraspError("object", self.scene.category,
                                     f"an object with a grasp that fits the {spec.max_opening_m * 1e3:.0f} mm opening")
         if rng is None:
             rng = np.random.default_rng([self.scene.seed, 0x0AC1E])

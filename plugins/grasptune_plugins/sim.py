@@ -16,7 +16,7 @@ from typing import ClassVar
 import numpy as np
 
 from grasptune_sdk import hookimpl
-from grasptune_sdk.errors import InvalidInputError
+from grasptune_sdk.errors import InvalidInputError, NoGraspError
 
 
 class OracleProposals:
@@ -49,8 +49,12 @@ class OracleProposals:
         return cls(noise_mm=config.noise_mm, noise_deg=config.noise_deg, error=config.oracle_error)
 
     def propose_sim(self, world, scene, rng: np.random.Generator) -> list:
-        """The benchmark hook: one proposal for ``world``'s current episode, perturbed with ``rng``."""
-        return [world.oracle_proposal(self.noise_mm, self.noise_deg, rng=rng, error=self.error)]
+        """The benchmark hook: one proposal for ``world``'s current episode, perturbed with ``rng``; none when no
+        grasp of the object fits the world's gripper."""
+        try:
+            return [world.oracle_proposal(self.noise_mm, self.noise_deg, rng=rng, error=self.error)]
+        except NoGraspError:
+            return []
 
     def from_scene(self, *_args, **_kwargs) -> list:
         """One proposal for the bound world's current episode (base frame, canonical TCP)."""

@@ -30,7 +30,9 @@ def test_json_is_one_document_and_files_written(tmp_path):
     res = run(SMALL + ["--out", str(tmp_path), "--json"])
     assert res.returncode == 0, res.stderr
     summary = json.loads(res.stdout)  # stdout holds exactly one JSON document
-    assert summary["controllers"]["raw"]["n"] == 4
+    assert summary["proposals"]["trials"] == 4
+    admitted = summary["proposals"]["trials_with_admitted"]
+    assert admitted >= 1 and summary["controllers"]["raw"]["n"] == summary["controllers"]["scripted"]["n"] == admitted
     on_disk = json.loads((tmp_path / "summary.json").read_text())
     assert on_disk["comparisons"] == summary["comparisons"]
     rows = [json.loads(l) for l in (tmp_path / "results.jsonl").read_text().splitlines()]
@@ -90,7 +92,9 @@ def test_several_generators_and_seeds_in_one_run(tmp_path):
     assert res.returncode == 0, res.stderr
     s = json.loads(res.stdout)
     assert set(s["per_generator"]) == {"oracle", "antipodal"} and set(s["per_seed"]) == {"0", "1"}
-    assert s["per_generator"]["antipodal"]["controllers"]["raw"]["n"] == 4  # 2 levels x 2 seeds
+    anti = s["per_generator"]["antipodal"]
+    assert anti["proposals"]["trials"] == 4  # 2 levels x 2 seeds
+    assert anti["controllers"]["raw"]["n"] == anti["proposals"]["trials_with_admitted"] >= 1
     assert set(s["per_generator"]["oracle"]["per_occlusion"]) == {"0.0", "0.2"}
     rows = [json.loads(l) for l in (tmp_path / "results.jsonl").read_text().splitlines()]
     assert len(rows) == 2 * 2 * 2 * 2

@@ -73,3 +73,12 @@ def test_gain_and_dead_taxels_do_not_make_noise_look_like_contact():
 def test_tare_needs_a_frame():
     with pytest.raises(ValueError):
         ContactTare.from_maps([])
+
+
+def test_a_contact_present_at_tare_time_is_not_tared_away():
+    rng = np.random.default_rng(3)
+    pressed = [(with_patch(noisy(rng)), noisy(rng)) for _ in range(4)]
+    tare = ContactTare.from_maps(pressed)
+    assert float(np.max(tare.left_m)) <= contact.AREA_THRESHOLD_M
+    f = features(*tare.apply(with_patch(noisy(rng)), noisy(rng)), tare.threshold_m)
+    assert f.left.area_px >= 1000 and f.right.area_px <= 2

@@ -49,7 +49,7 @@ def test_real_wrist_camera_sees_the_offset_direction():
     from grasptune_sdk.controllers import ScriptedController
     from grasptune_sdk.sim import EpisodeSpec, SimWorld
 
-    with SimWorld(tactile_shape=(100, 175)) as world:
+    with SimWorld(tactile_shape=(100, 175), world="ideal") as world:
         checked = 0
         for seed in range(6):
             world.reset(EpisodeSpec(category="golf_ball", seed=seed))

@@ -14,7 +14,7 @@ from grasptune_sdk.types import TactileFrame
 
 @pytest.fixture(scope="module")
 def world():
-    with SimWorld(tactile_shape=(100, 175)) as w:
+    with SimWorld(tactile_shape=(100, 175), world="ideal") as w:
         yield w
 
 
@@ -121,7 +121,8 @@ class FailingTactile(NanTactile):
 def test_hardware_error_aborts_with_reason(world):
     out = Refiner(world.arm, FailingTactile(world.tactile), ScriptedController(), world.camera,
                   judge=world.judge_hold).execute(_proposal(world))
-    assert not out.stable_hold and "stale" in out.reason and out.phase is Phase.REFINE
+    # the first tactile read is the tare at the pre-grasp pose: a dead sensor stops the grasp before the approach
+    assert not out.stable_hold and "stale" in out.reason and out.phase is Phase.APPROACH
 
 
 def test_bad_proposal_and_force_rejected_before_motion(world):
@@ -141,7 +142,7 @@ def test_refinement_starts_from_a_finger_the_approach_wedged_open():
     # A 25 mm / 15 deg oracle error that, with a pre-grasp opening of width + 10 mm, lands the left finger on
     # a tennis ball's side during the approach: the ball holds that finger ~22 mm wider than commanded. The schedule must start from where the fingers
     # are, or relieving the contact snaps the finger shut and flings the ball.
-    with SimWorld(tactile_shape=(100, 175)) as w:
+    with SimWorld(tactile_shape=(100, 175), world="ideal") as w:
         w.reset(EpisodeSpec(category="tennis_ball", seed=1794249359))
         c, s = 0.25881904510252074, 0.9659258262890683
         pose = np.array([[c, s, 0.0, 0.0009482222269404927], [s, -c, 0.0, 0.01774584439789111],

@@ -10,8 +10,9 @@ from grasptune_sdk.errors import InvalidInputError
 
 
 def test_sources_alternate_and_are_logged(tmp_path):
+    # the ideal world: the antipodal sampler's grasp on this scene is admitted there (the alternation is tested)
     cfg = CollectConfig(classes=("golf_ball",), per_class=2, tactile_shape=(100, 175),
-                        generators=("oracle", "antipodal"))
+                        generators=("oracle", "antipodal"), world="ideal")
     (report,) = collect(cfg, tmp_path / "demos")
     assert report.kept == 2
     attempts = [json.loads(l) for l in (tmp_path / "demos" / "attempts" / "golf_ball.jsonl").read_text().splitlines()]

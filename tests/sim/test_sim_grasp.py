@@ -23,7 +23,7 @@ def test_scripted_centred_grasp_holds_one_class(small_world):
 @pytest.mark.slow
 @pytest.mark.parametrize("category", CATEGORIES)
 def test_scripted_centred_grasp_holds_every_class(category):
-    with SimWorld(tactile_shape=(200, 350)) as world:
+    with SimWorld(tactile_shape=(200, 350), world="ideal") as world:
         world.reset(EpisodeSpec(category, seed=7))
         result = scripted_grasp(world, world.oracle_proposal())
         assert result.held, result.reason

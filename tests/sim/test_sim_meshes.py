@@ -38,7 +38,7 @@ def cache(tmp_path_factory):
 
 
 def test_mesh_object_loads_decomposes_and_gives_tactile_contact(objects_dir, cache):
-    with SimWorld(tactile_shape=(100, 175), objects_dir=objects_dir, cache_dir=cache) as world:
+    with SimWorld(tactile_shape=(100, 175), objects_dir=objects_dir, cache_dir=cache, world="ideal") as world:
         assert world.categories == ("elbow",)
         scene = world.reset(EpisodeSpec("elbow", seed=1, mass_scale=1.0))
         assert scene.mass_kg == pytest.approx(0.08) and scene.object_source.endswith("elbow.obj")

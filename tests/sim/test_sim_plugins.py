@@ -29,7 +29,7 @@ def test_sim_components_are_registered_and_build_on_a_world(small_world):
 
 def test_oracle_builds_the_way_the_eval_runner_builds_it(small_world):
     class Config:
-        noise_mm, noise_deg = 4.0, 3.0
+        noise_mm, noise_deg, oracle_error = 4.0, 3.0, None
 
     cls = build_registry().get("proposal", "oracle")
     source = cls.from_eval_config(Config())

@@ -32,7 +32,7 @@ def _centroid(m):
 @pytest.mark.parametrize("offset_mm", [(6.0, 7.0), (-5.0, -4.0)])
 def test_contact_at_known_tcp_x_z_lands_on_documented_row_col(shape, offset_mm):
     """A ball whose centre sits at TCP (+x, +z) presses both pads at the same [row, col] predicted by x, z."""
-    with SimWorld(tactile_shape=shape) as world:
+    with SimWorld(tactile_shape=shape, world="ideal") as world:
         world.reset(EpisodeSpec("golf_ball", seed=3, friction=1.0, mass_scale=1.0))
         nominal = world.oracle_proposal().pose
         ball_centre = world.privileged().object_com_base
