@@ -135,6 +135,11 @@ class EvalConfig:
             d[key] = list(getattr(self, key))
         d["folds"] = {k: list(v) for k, v in self.folds.items()}
         d["train"] = None if self.train is None else self.train.to_json()
+        # every parameter of the world (ranges, gripper, sensors, oracle error): a record, rebuilt from ``world``
+        world = world_config(self.world).with_views(self.views)
+        if self.oracle_error is not None:
+            world = replace(world, oracle_error=ORACLE_ERRORS[self.oracle_error])
+        d["world_params"] = world.to_json()
         return d
 
     @classmethod
@@ -150,5 +155,6 @@ class EvalConfig:
                 d[key] = tuple(d[key])
         d["folds"] = {k: tuple(v) for k, v in (d.get("folds") or {}).items()}
         d.setdefault("world", "ideal")  # runs written before worlds existed ran in what is now the ideal world
+        d.pop("world_params", None)
         d["train"] = TrainSpec.from_json(d["train"]) if d.get("train") else None
         return cls(**d)
