@@ -142,11 +142,22 @@ class TrialWorker:
             row.update(stable_hold=out.stable_hold, reason=out.reason, phase=out.phase.value,
                        refinement_steps=out.refinement_steps, final_close_trigger=out.final_close_trigger,
                        post_close_ready=out.post_close_ready,
-                       final_residual=None if out.final_residual is None else [float(v) for v in out.final_residual])
+                       final_residual=None if out.final_residual is None else [float(v) for v in out.final_residual],
+                       **self._final_object_state())
         except Exception as exc:  # a controller crash (or a missing checkpoint) fails this episode only
             row.update(stable_hold=False, reason=f"error: {exc!r}", error=True, traceback=traceback.format_exc(limit=5))
         row["wall_s"] = time.perf_counter() - t1
         return row
+
+
+    def _final_object_state(self) -> dict[str, float]:
+        """Where the object ended (sim truth, for failure analysis only): height above rest and rotation from
+        its rest orientation in degrees (bench/failures.py reads them)."""
+        truth = self.world.privileged()
+        R0, R1 = self.world.scene.object_pose_base[:3, :3], truth.object_pose_base[:3, :3]
+        cos = (np.trace(R0.T @ R1) - 1.0) / 2.0
+        return {"final_height_m": float(truth.height_above_rest_m),
+                "object_rotation_deg": float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))}
 
 
 class EpisodeTimeout(Exception):

@@ -1,0 +1,43 @@
+"""Why episodes failed, from what every results row records (the paper's Table V discussion).
+
+A heuristic over the row's post-close assessment, the judge's reason and where the object ended (sim truth):
+
+* ``push-out``: no bilateral post-close contact and the object touches neither finger: squeezed or pushed out
+  while the fingers closed (or they closed beside it);
+* ``one-sided``: no bilateral post-close contact, one finger still on the object: a shallow or one-sided hold;
+* ``rotation``: bilateral contact after closing, then lost with the object turned more than
+  ``ROTATION_DEG`` from its rest orientation: it pivoted about the grasp axis and fell;
+* ``slip``: bilateral contact after closing, then lost (or left below 5 cm) without turning that far;
+* ``no proposal`` / ``error`` for rows that never executed.
+"""
+
+from __future__ import annotations
+
+from collections import Counter, defaultdict
+
+ROTATION_DEG = 20.0
+MODES = ("push-out", "one-sided", "slip", "rotation", "error")
+
+
+def failure_mode(row: dict) -> str | None:
+    """The failure mode of one executed row, or None when it held or was not admitted."""
+    if not row.get("admitted") or row.get("stable_hold"):
+        return None
+    if row.get("error"):
+        return "error"
+    reason = str(row.get("reason", ""))
+    if not row.get("post_close_ready"):
+        return "push-out" if "neither finger" in reason else "one-sided"
+    turned = (row.get("object_rotation_deg") or 0.0) > ROTATION_DEG
+    return "rotation" if turned else "slip"
+
+
+def per_class_failures(rows: list[dict], controller: str) -> dict[str, Counter]:
+    """``{category: Counter(mode)}`` for one controller's failed rows."""
+    out: dict[str, Counter] = defaultdict(Counter)
+    for r in rows:
+        if r.get("controller") == controller:
+            mode = failure_mode(r)
+            if mode:
+                out[r["category"]][mode] += 1
+    return dict(out)
