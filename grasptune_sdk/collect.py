@@ -117,11 +117,13 @@ class ProposalSource:
             self._generators[name] = build_component(build_registry(), "proposal", name, config)
         return self._generators[name]
 
-    def propose(self, world, name: str, category: str, seed: int, noise_mm: float, noise_deg: float):
-        """(proposal, source label) for the scene ``(category, seed)``; the world is left reset to it."""
+    def propose(self, world, name: str, category: str, seed: int, noise_mm: float, noise_deg: float,
+                occlusion: float = 0.0):
+        """(proposal, source label) for the scene ``(category, seed)`` with the nominal ``occlusion``
+        (fraction of the silhouette in proposal view 0); the world is left reset to it."""
         from .sim import EpisodeSpec
 
-        scene = world.reset(EpisodeSpec(category=category, seed=seed, occlusion=0.0))
+        scene = world.reset(EpisodeSpec(category=category, seed=seed, occlusion=occlusion))
         if name != "oracle":
             for p in self._generator(name).propose_sim(world, scene, np.random.default_rng(seed)):
                 if world.screen(p).admitted:

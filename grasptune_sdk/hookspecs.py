@@ -36,5 +36,14 @@ def grasptune_step(record: Any) -> None:
 
 
 @hookspec
+def grasptune_tick(run: Any) -> None:
+    """Observer: one control period elapsed, in any phase (approach, refine, final close, lift, hold).
+
+    ``run`` is the :class:`~grasptune_sdk.refiner.Refiner` (``phase``, ``envelope.residual``,
+    ``last_observation``, ``closure_trigger``). Called after the arm's ``sync()``; must not command the arm.
+    """
+
+
+@hookspec
 def grasptune_episode_end(outcome: Any) -> None:
     """Observer: an episode ended with this :class:`~grasptune_sdk.types.Outcome`."""

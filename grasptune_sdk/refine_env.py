@@ -15,6 +15,7 @@ from .bench.plan import training_seed
 from .collect import ProposalSource, oracle_error
 from .observation import Observation
 from .refiner import Refiner
+from .types import Outcome
 
 
 class _ExternalActions:
@@ -39,29 +40,43 @@ class RefineEnv:
     """
 
     def __init__(self, world, classes: tuple[str, ...], seed: int = 0, noise_mm_max: float = 30.0,
-                 noise_deg_max: float = 15.0, grip_force_n: float = 10.0) -> None:
+                 noise_deg_max: float = 15.0, grip_force_n: float = 10.0, generator: str = "oracle",
+                 occlusion: float = 0.0) -> None:
         self.world = world
         self.classes = tuple(classes)
         self.seed = seed
         self.noise = (noise_mm_max, noise_deg_max)
         self.grip_force_n = grip_force_n
+        self.generator = generator
+        self.occlusion = float(occlusion)
         self._policy = _ExternalActions()
         self._source = ProposalSource(self.classes)
         self._episode = 0
         self.refiner: Refiner | None = None
+        self.outcome: Outcome | None = None  # the finished episode's outcome (None while it runs)
 
     def reset(self) -> Observation | None:
+        """The next episode of this env's fixed sequence (class ``k mod n``, training seed ``k``, stream 1)."""
         k = self._episode
         self._episode += 1
         category = self.classes[k % len(self.classes)]
-        seed = training_seed(self.seed, category, k, stream=1)
+        return self.begin(category, training_seed(self.seed, category, k, stream=1))
+
+    def begin(self, category: str, seed: int) -> Observation | None:
+        """Start the episode of scene ``(category, seed)``: its oracle error, proposal, approach, first tick.
+
+        Returns None when refinement ended at once (readiness on the first tick, or an abort); the episode is
+        then already finished and ``outcome`` is set.
+        """
         noise_mm, noise_deg = oracle_error(seed, *self.noise)
-        proposal, _ = self._source.propose(self.world, "oracle", category, seed, noise_mm, noise_deg)
+        proposal, _ = self._source.propose(self.world, self.generator, category, seed, noise_mm, noise_deg,
+                                           occlusion=self.occlusion)
         self.refiner = Refiner(self.world.arm, self.world.tactile, self._policy, self.world.camera,
                                grip_force_n=self.grip_force_n, judge=self.world.judge_hold)
+        self.outcome = None
         obs = self.refiner.begin(proposal)
-        if obs is None:  # refinement ended at once (readiness on the first tick, or an abort)
-            self.refiner.finish()
+        if obs is None:
+            self.outcome = self.refiner.finish()
         return obs
 
     def step(self, action: np.ndarray):
@@ -75,7 +90,7 @@ class RefineEnv:
         strict = bool(pending.closure.strict_ready) if pending is not None else False
         if not result.done:
             return pending, RewardInfo(rec.area_left_px, rec.area_right_px, soft, strict), False
-        outcome = self.refiner.finish()
+        outcome = self.outcome = self.refiner.finish()
         post = getattr(self.refiner, "post_close_features", None)
         lifted = outcome.phase.value in ("hold", "done")
         info = RewardInfo(

@@ -86,6 +86,16 @@ class Refiner:
     def phase(self) -> Phase:
         return self._phase
 
+    @property
+    def last_observation(self) -> Observation | None:
+        """The latest refinement observation built (the one that triggered final closure once refinement is over)."""
+        return self._pending
+
+    @property
+    def closure_trigger(self) -> str:
+        """Why final closure fired ("strict", "soft", "limit"), or "" while refining / for raw execution."""
+        return self._trigger
+
     def execute(self, proposal: GraspProposal) -> Outcome:
         """Run one complete grasp and return its outcome."""
         self.begin(proposal)
@@ -268,6 +278,7 @@ class Refiner:
 
     def _sync_checked(self) -> None:
         self.arm.sync()
+        self._emit("grasptune_tick", run=self)
         fault = self.arm.state().fault
         if fault:
             raise _Abort(f"arm fault: {fault}")
@@ -291,5 +302,7 @@ class Refiner:
         return outcome
 
     def _emit(self, hook: str, **kwargs) -> None:
-        if self.hooks is not None:
-            getattr(self.hooks, hook)(**kwargs)
+        # an observer implements the hooks it needs (grasptune_tick is the per-control-tick one)
+        fn = getattr(self.hooks, hook, None) if self.hooks is not None else None
+        if fn is not None:
+            fn(**kwargs)
