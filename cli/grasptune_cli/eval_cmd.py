@@ -89,6 +89,9 @@ def eval_command(
     checkpoint: Optional[str] = typer.Option(None, help="Policy checkpoint for the 'grasptune' controller (main "
                                              "protocol; '{seed}' in it is replaced by each base seed)."),
     html: bool = typer.Option(False, "--html", help="Also write DIR/report.html (one file, plots embedded)."),
+    record_failures: int = typer.Option(0, "--record-failures", help="Re-simulate the first N failing episodes and "
+                                        "keep their replays (MP4 + Rerun .rrd) in DIR/replays; the report links them. "
+                                        "Needs the optional 'replay' extra."),
     json_out: bool = typer.Option(False, "--json", help="Print summary.json to stdout and nothing else."),
     from_log: Optional[list[Path]] = typer.Option(None, "--from-log", help="Summarize real-robot trial logs "
                                                   "(JSONL from `grasptune run`) instead of simulating; more logs "
@@ -128,6 +131,8 @@ def eval_command(
         try:
             proto.train_if_needed(config, store, execution.workers or 1, log)
             _evaluate_with_progress(proto, config, store, execution)
+            if record_failures:
+                _record_failures(store.dir, record_failures, log)
         except KeyboardInterrupt:
             proto.finalize(config, store, html=html)  # what finished is kept and summarised
             fail(f"interrupted; finished trials are in {store.results_path}; continue with "
@@ -138,6 +143,15 @@ def eval_command(
     else:
         typer.echo(format_table(summary))
         typer.echo(f"results: {store.results_path}\nsummary: {store.dir / 'summary.json'}\nreport: {store.dir / 'report.md'}")
+
+
+def _record_failures(run_dir: Path, n: int, log) -> None:
+    if n < 0:
+        raise InvalidInputError("record-failures", n, "an integer >= 0")
+    from grasptune_sdk.replay.failures import record_failures
+
+    index = record_failures(run_dir, n, log=log)
+    log(f"{len(index)} failing episode replay(s) in {Path(run_dir) / 'replays'}")
 
 
 def _execution(workers: Optional[int], ray: Optional[str]):

@@ -99,10 +99,17 @@ def finalize(config: EvalConfig, store: ResultsStore, html: bool = False) -> dic
     summary = summarize(rows, list(config.controllers))
     summary["run"] = {"protocol": config.protocol, "preset": config.preset, "generators": list(config.generators),
                       "seeds": list(config.seeds), "notes": notes(config),
-                      "training": training.training_walls(training.jobs(config, store.dir))}
+                      "training": training.training_walls(training.jobs(config, store.dir)),
+                      "replays": _replays(store)}
     (store.dir / "summary.json").write_text(json.dumps(summary, indent=2))
     write_report(store.dir, summary, config, html_report=html)
     return summary
+
+
+def _replays(store: ResultsStore) -> list[dict]:
+    """The index of ``--record-failures`` replays kept in the run directory (empty when none)."""
+    path = store.dir / "replays" / "index.json"
+    return json.loads(path.read_text()) if path.is_file() else []
 
 
 def run(config: EvalConfig, store: ResultsStore, execution: Execution = Execution(), *, html: bool = False,

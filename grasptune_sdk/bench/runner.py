@@ -93,16 +93,20 @@ class TrialWorker:
         }
         return admitted, info
 
-    def execute(self, trial: Trial, policy, proposal: GraspProposal) -> Outcome:
+    def execute(self, trial: Trial, policy, proposal: GraspProposal, hooks=None) -> Outcome:
+        """One episode of ``trial`` on a freshly reset world; ``hooks`` observes the Refiner (replays record so)."""
         from ..sim import EpisodeSpec
 
         self.world.reset(EpisodeSpec(category=trial.category, seed=trial.seed, occlusion=trial.occlusion))
         refiner = Refiner(self.world.arm, self.world.tactile, policy, self.world.camera,
-                          grip_force_n=self.config.grip_force_n, judge=self.world.judge_hold)
+                          grip_force_n=self.config.grip_force_n, judge=self.world.judge_hold, hooks=hooks)
         return refiner.execute(proposal)
 
-    def run_trial(self, trial: Trial, controllers: list[str], recorded: dict | None = None) -> list[dict[str, Any]]:
-        """Run ``controllers`` on one trial; never raises (errors become rows with ``error: true``)."""
+    def run_trial(self, trial: Trial, controllers: list[str], recorded: dict | None = None,
+                  hooks=None) -> list[dict[str, Any]]:
+        """Run ``controllers`` on one trial; never raises (errors become rows with ``error: true``).
+
+        ``hooks`` (an observer of the Refiner, e.g. a replay recorder) is attached to every episode."""
         t0 = time.perf_counter()
         try:
             proposal, info = self._proposal(trial, recorded)
@@ -111,7 +115,7 @@ class TrialWorker:
                      "reason": f"error in proposal: {exc!r}", "traceback": traceback.format_exc(limit=5)}
                     for c in controllers]
         bindings = bind(self.config, self.run_dir, trial.fold, trial.run_seed)
-        rows = [self._execute_row(trial, bindings[c], proposal, info) for c in controllers]
+        rows = [self._execute_row(trial, bindings[c], proposal, info, hooks) for c in controllers]
         for r in rows:
             r["trial_wall_s"] = time.perf_counter() - t0
         return rows
@@ -123,7 +127,8 @@ class TrialWorker:
         proposal = recorded.get("proposal")
         return (GraspProposal(**proposal) if proposal else None), info
 
-    def _execute_row(self, trial: Trial, binding, proposal: GraspProposal | None, info: dict) -> dict[str, Any]:
+    def _execute_row(self, trial: Trial, binding, proposal: GraspProposal | None, info: dict,
+                     hooks=None) -> dict[str, Any]:
         row = {**base_row(trial, binding.label), **info, "admitted": proposal is not None}
         if binding.checkpoint:
             row["checkpoint"] = binding.checkpoint
@@ -134,7 +139,7 @@ class TrialWorker:
         t1 = time.perf_counter()
         try:
             with episode_deadline(self.config.episode_timeout_s):
-                out = self.execute(trial, self.policy(binding.policy, binding.checkpoint), proposal)
+                out = self.execute(trial, self.policy(binding.policy, binding.checkpoint), proposal, hooks)
             row.update(stable_hold=out.stable_hold, reason=out.reason, phase=out.phase.value,
                        refinement_steps=out.refinement_steps, final_close_trigger=out.final_close_trigger,
                        post_close_ready=out.post_close_ready,

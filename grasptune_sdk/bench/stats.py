@@ -1,7 +1,14 @@
-"""Binomial statistics used in every report (paper: normal-approximation intervals).
+"""Binomial statistics used in every report.
 
-For a rate ``p = k / n`` the 95 % interval is ``p +- 1.96 sqrt(p (1 - p) / n)``; for the difference of two
-independent proportions it is ``(pa - pb) +- 1.96 sqrt(pa (1 - pa) / na + pb (1 - pb) / nb)``, unclipped.
+A single rate ``p = k / n`` gets the Wilson score 95 % interval
+
+    (p + z^2 / 2n  +-  z sqrt(p (1 - p) / n + z^2 / 4n^2)) / (1 + z^2 / n),
+
+which stays inside [0, 1] and is not degenerate at k = 0 or k = n (the normal approximation's
+``p +- z sqrt(p (1 - p) / n)`` gives "100 [100, 100]" for 1 of 1). The difference of two independent
+proportions keeps the paper's normal approximation ``(pa - pb) +- z sqrt(pa (1 - pa) / na + pb (1 - pb) / nb)``,
+unclipped, so gains compare with the paper's; cells where either side has fewer than :data:`SMALL_N`
+trials are flagged ``small_n`` (the reports mark them), since that interval is unreliable there.
 """
 
 from __future__ import annotations
@@ -10,11 +17,23 @@ import math
 from dataclasses import dataclass
 
 Z95 = 1.959963984540054
+SMALL_N = 10  # fewer admitted trials than this: the report marks the cell
+
+
+def wilson(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """Wilson score interval of ``successes`` out of ``n`` (NaNs for n = 0)."""
+    if not n:
+        return (float("nan"), float("nan"))
+    p = successes / n
+    denom = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return (max(0.0, centre - half), min(1.0, centre + half))
 
 
 @dataclass(frozen=True)
 class Rate:
-    """``successes`` of ``n`` with its normal-approximation 95 % interval (``ci95 = (low, high)``)."""
+    """``successes`` of ``n`` with its Wilson 95 % interval (``ci95 = (low, high)``)."""
 
     n: int
     successes: int
@@ -25,19 +44,20 @@ class Rate:
 
     @property
     def ci95(self) -> tuple[float, float]:
-        if not self.n:
-            return (float("nan"), float("nan"))
-        p = self.rate
-        h = Z95 * math.sqrt(p * (1 - p) / self.n)
-        return (p - h, p + h)
+        return wilson(self.successes, self.n)
+
+    @property
+    def small_n(self) -> bool:
+        return self.n < SMALL_N
 
     def to_json(self) -> dict:
-        return {"n": self.n, "successes": self.successes, "rate": self.rate, "ci95": list(self.ci95)}
+        return {"n": self.n, "successes": self.successes, "rate": self.rate, "ci95": list(self.ci95),
+                "interval": "wilson", "small_n": self.small_n}
 
 
 @dataclass(frozen=True)
 class Difference:
-    """``a.rate - b.rate`` with the interval for a difference of independent binomial proportions."""
+    """``a.rate - b.rate`` with the normal-approximation interval for independent binomial proportions."""
 
     a: Rate
     b: Rate
@@ -54,5 +74,10 @@ class Difference:
         h = Z95 * math.sqrt(pa * (1 - pa) / self.a.n + pb * (1 - pb) / self.b.n)
         return (self.diff - h, self.diff + h)
 
+    @property
+    def small_n(self) -> bool:
+        return min(self.a.n, self.b.n) < SMALL_N
+
     def to_json(self) -> dict:
-        return {"diff": self.diff, "ci95": list(self.ci95)}
+        return {"diff": self.diff, "ci95": list(self.ci95), "interval": "normal", "n_a": self.a.n, "n_b": self.b.n,
+                "small_n": self.small_n}

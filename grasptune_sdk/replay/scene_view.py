@@ -17,7 +17,7 @@ class SceneView:
     ``distance_m`` from the look-at point, ``azimuth_deg`` / ``elevation_deg`` as in MuJoCo's free camera.
     """
 
-    def __init__(self, world, width: int = 480, height: int = 360, distance_m: float = 0.42,
+    def __init__(self, world, width: int = 480, height: int = 360, distance_m: float = 0.5,
                  azimuth_deg: float = 135.0, elevation_deg: float = -22.0) -> None:
         self.world = world
         self.width, self.height = int(width), int(height)
@@ -32,7 +32,7 @@ class SceneView:
     def render(self) -> np.ndarray:
         w = self.world
         rest = w.scene.object_pose_base[:3, 3]
-        self.camera.lookat[:] = (rest[0], rest[1], rest[2] + 0.05)  # a little above: the lift stays in view
+        self.camera.lookat[:] = (rest[0], rest[1], rest[2] + 0.07)  # a little above: the lift stays in view
         renderer = w.renderer(self.width, self.height)
         renderer.disable_depth_rendering()
         renderer.disable_segmentation_rendering()

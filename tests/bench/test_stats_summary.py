@@ -17,14 +17,26 @@ def test_rates_and_difference_ci_by_hand():
     s = summarize(data, ["raw", "scripted"])
     raw, scr = s["controllers"]["raw"], s["controllers"]["scripted"]
     assert raw["n"] == 40 and raw["successes"] == 12 and raw["rate"] == 12 / 40
-    half = 1.96 * math.sqrt(0.3 * 0.7 / 40)
-    assert raw["ci95"] == pytest.approx([0.3 - half, 0.3 + half], abs=1e-4)
+    z = 1.96  # Wilson score interval for a single proportion, by hand
+    centre, half = (0.3 + z * z / 80) / (1 + z * z / 40), z * math.sqrt(0.3 * 0.7 / 40 + z * z / 6400) / (1 + z * z / 40)
+    assert raw["ci95"] == pytest.approx([centre - half, centre + half], abs=1e-4)
+    assert raw["ci95"] == pytest.approx([0.1807, 0.4543], abs=1e-4)
+    assert raw["interval"] == "wilson" and not raw["small_n"]
     d = s["comparisons"]["scripted-vs-raw"]
     pa, pb = 31 / 40, 12 / 40
     h = 1.96 * math.sqrt(pa * (1 - pa) / 40 + pb * (1 - pb) / 40)
     assert d["diff"] == pa - pb
-    assert d["ci95"] == pytest.approx([pa - pb - h, pa - pb + h], abs=1e-4)
+    assert d["ci95"] == pytest.approx([pa - pb - h, pa - pb + h], abs=1e-4)  # differences: normal approximation
+    assert d["interval"] == "normal" and (d["n_a"], d["n_b"]) == (40, 40) and not d["small_n"]
     assert "scripted-vs-raw" in format_table(s)
+
+
+def test_wilson_intervals_are_not_degenerate_at_small_n():
+    s = summarize(rows("raw", 1, 1) + rows("scripted", 0, 2), ["raw", "scripted"])
+    one, zero = s["controllers"]["raw"], s["controllers"]["scripted"]
+    assert one["ci95"] == pytest.approx([0.2065, 1.0], abs=1e-4)  # 1/1: not "100 [100, 100]"
+    assert zero["ci95"] == pytest.approx([0.0, 0.6576], abs=1e-4)  # 0/2: not "0 [0, 0]"
+    assert one["small_n"] and zero["small_n"] and s["comparisons"]["scripted-vs-raw"]["small_n"]
 
 
 def test_unclipped_interval_and_unadmitted_rows_excluded():
