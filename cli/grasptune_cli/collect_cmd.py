@@ -41,6 +41,8 @@ def collect(
     workers: int = typer.Option(1, help="Worker processes (whole classes each)."),
     tactile_res: str = typer.Option("200x350", help="200x350 or 100x175."),
     objects: Optional[Path] = typer.Option(None, help="Mesh folder replacing the catalogue."),
+    format: str = typer.Option("store", "--format", help="store (the training store) | lerobot (also write "
+                               "OUT/lerobot, a LeRobot dataset; needs the 'lerobot' extra)."),
     json_out: bool = typer.Option(False, "--json", help="Print the per-class report as JSON only."),
 ) -> None:
     """Collect scripted demonstrations that reach stable post-close contact, balanced over classes."""
@@ -49,6 +51,12 @@ def collect(
     with user_errors(), json_stdout(json_out):
         if workers < 1:
             raise InvalidInputError("workers", workers, ">= 1")
+        if format not in ("store", "lerobot"):
+            raise InvalidInputError("format", format, "store | lerobot")
+        if format == "lerobot":
+            from grasptune_sdk.learn.lerobot_export import require_lerobot
+
+            require_lerobot()  # fail before collecting, not after
         objects_dir = str(objects.resolve()) if objects else None
         cfg = CollectConfig(classes=_classes(classes, objects_dir), per_class=per_class, seed=seed,
                             noise_mm_max=noise_mm_max, noise_deg_max=noise_deg_max,
@@ -72,11 +80,17 @@ def collect(
         doc = {"out": str(out), "wall_s": time.time() - t0,
                "classes": [r.__dict__ for r in reports],
                "trajectories": sum(r.kept for r in reports), "records": sum(r.records for r in reports)}
+        if format == "lerobot":
+            from .export_cmd import run_export
+
+            doc["lerobot"] = run_export(Path(out), Path(out) / "lerobot", "grasptune/demonstrations")
         (Path(out) / "collect_report.json").write_text(json.dumps(doc, indent=2))
     if json_out:
         emit_json(doc)
     else:
         typer.echo(f"kept {doc['trajectories']} trajectories, {doc['records']} records in {doc['wall_s']:.0f} s -> {out}")
+        if "lerobot" in doc:
+            typer.echo(f"LeRobot dataset: {doc['lerobot']['frames']} frames -> {doc['lerobot']['root']}")
 
 
 def _progress(thread: threading.Thread, out: Path, total: int, count_kept) -> None:

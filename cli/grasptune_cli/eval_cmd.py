@@ -111,6 +111,8 @@ def eval_command(
 
     with user_errors(), json_stdout(json_out):
         execution = _execution(workers, ray)
+        if record_failures < 0:
+            raise InvalidInputError("record-failures", record_failures, "an integer >= 0")
         if resume is not None:
             store = ResultsStore(resume)
             config = EvalConfig.from_json(store.load_config())
@@ -146,8 +148,6 @@ def eval_command(
 
 
 def _record_failures(run_dir: Path, n: int, log) -> None:
-    if n < 0:
-        raise InvalidInputError("record-failures", n, "an integer >= 0")
     from grasptune_sdk.replay.failures import record_failures
 
     index = record_failures(run_dir, n, log=log)

@@ -42,6 +42,7 @@ _optional("collect_cmd", "collect", "collect", "the learned-policy issue")
 _optional("train_cmd", "train", "train", "the learned-policy issue")
 _optional("run_cmd", "run", "run", "the hardware issue")
 _optional("replay_cmd", "replay", "replay", "the replay issue")
+_optional("export_cmd", "export", "export", "the LeRobot export issue")
 from .bench_cmd import bench_app  # noqa: E402
 
 app.add_typer(bench_app, name="bench")

@@ -33,7 +33,15 @@ class Image:
     alt: str
 
 
-Block = Union[Heading, Para, Table, Image]
+@dataclass(frozen=True)
+class Links:
+    """A titled list of (text, relative href) links, e.g. the replays of failing trials."""
+
+    title: str
+    items: tuple[tuple[str, str], ...]
+
+
+Block = Union[Heading, Para, Table, Image, Links]
 
 
 def _intro(summary: dict, config) -> list[Block]:
@@ -47,8 +55,9 @@ def _intro(summary: dict, config) -> list[Block]:
         f"{config.noise_deg} deg; tactile {config.tactile_shape[0]}x{config.tactile_shape[1]}.",
         f"Trials {p['trials']}; with an admitted proposal {p['trials_with_admitted']}; proposals produced "
         f"{p['produced']}, admitted {p['admitted_total']}; errored episodes {p['errors']}.",
-        "Rates are P(stable hold | proposal admitted), in %, with normal-approximation 95 % intervals; "
-        "differences use the interval for two independent binomial proportions (unclipped).",
+        "Rates are P(stable hold | proposal admitted), in %, with Wilson score 95 % intervals; differences (percentage "
+        "points) keep the paper's normal-approximation interval for two independent binomial proportions (unclipped). "
+        + tables.SMALL_NOTE,
     ]
     if t.get("episodes"):
         lines.append(f"Measured: {t['episodes']} episodes, mean {t['episode_wall_s_mean']:.2f} s each; summed trial "
@@ -72,7 +81,19 @@ def build_blocks(summary: dict, config, out_dir: Path) -> list[Block]:
               (plots.plot_heldout(out_dir, summary, ctrls), "held-out folds"),
               (plots.plot_ablation(out_dir, summary, ctrls), "ablation variants"),
               (plots.plot_seeds(out_dir, summary), "mean +- std across seeds")]
-    return blocks + [Image(f, alt) for f, alt in images if f]
+    return blocks + [Image(f, alt) for f, alt in images if f] + _replay_links(summary)
+
+
+def _replay_links(summary: dict) -> list[Block]:
+    """Links to the ``--record-failures`` replays (paths relative to the run directory)."""
+    entries = (summary.get("run") or {}).get("replays") or []
+    items = []
+    for e in entries:
+        note = "" if e.get("matches", True) else " (replay does NOT match the results row)"
+        for kind in ("mp4", "rrd"):
+            if e.get(kind):
+                items.append((f"{e['key']} {e['controller']}: {e.get('reason', '')}{note} [{kind}]", e[kind]))
+    return [Links("Replays of failing trials (MP4 video; .rrd opens in Rerun)", tuple(items))] if items else []
 
 
 def render_markdown(blocks: list[Block]) -> str:
@@ -85,6 +106,8 @@ def render_markdown(blocks: list[Block]) -> str:
         elif isinstance(b, Table):
             out += [f"### {b.title}", "", "| " + " | ".join(b.head) + " |", "|" + "---|" * len(b.head)]
             out += ["| " + " | ".join(r) + " |" for r in b.rows] + [""]
+        elif isinstance(b, Links):
+            out += [f"### {b.title}", ""] + [f"- [{text}]({href})" for text, href in b.items] + [""]
         else:
             out += [f"![{b.alt}]({b.file})", ""]
     return "\n".join(out)
@@ -103,6 +126,9 @@ def render_html(blocks: list[Block], out_dir: Path) -> str:
             head = "".join(f"<th>{e(h)}</th>" for h in b.head)
             rows = "".join("<tr>" + "".join(f"<td>{e(c)}</td>" for c in r) + "</tr>" for r in b.rows)
             body.append(f"<h3>{e(b.title)}</h3><table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table>")
+        elif isinstance(b, Links):
+            items = "".join(f'<li><a href="{e(href)}">{e(text)}</a></li>' for text, href in b.items)
+            body.append(f"<h3>{e(b.title)}</h3><ul class='replays'>{items}</ul>")
         else:
             data = base64.b64encode((Path(out_dir) / b.file).read_bytes()).decode("ascii")
             body.append(f'<figure><img alt="{e(b.alt)}" src="data:image/png;base64,{data}"/>'

@@ -14,6 +14,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from .stats import SMALL_N
+
 VARIANT_TITLES = {
     "full": "Full model", "no-semantic": "w/o contact-semantic representation",
     "no-tactile": "w/o policy-visible tactile observations", "no-privileged": "w/o privileged-cue distillation",
@@ -34,16 +36,27 @@ def pct(x: float) -> str:
     return "-" if x != x else f"{x * 100:.1f}"
 
 
+SMALL_MARK = "\u2020"  # dagger: fewer than stats.SMALL_N admitted trials behind the cell
+SMALL_NOTE = (f"{SMALL_MARK} fewer than {SMALL_N} admitted trials (on either side of a difference): the interval is "
+              "wide, and the normal approximation of a difference is unreliable there.")
+
+
+def _mark(block: dict) -> str:
+    return SMALL_MARK if block.get("small_n") else ""
+
+
 def rate_cell(r: dict) -> str:
+    """``rate [Wilson 95 % interval] (n=...)``, marked when n is small."""
     lo, hi = r["ci95"]
-    return f"{pct(r['rate'])} [{pct(lo)}, {pct(hi)}] (n={r['n']})" if r["n"] else "-"
+    return f"{pct(r['rate'])} [{pct(lo)}, {pct(hi)}] (n={r['n']}){_mark(r)}" if r["n"] else "-"
 
 
 def diff_cell(d: dict) -> str:
+    """``difference [normal-approximation 95 % interval]`` in percentage points, marked when n is small."""
     lo, hi = d["ci95"]
     if d["diff"] != d["diff"]:
         return "-"
-    return f"{d['diff'] * 100:+.1f} [{lo * 100:+.1f}, {hi * 100:+.1f}]"
+    return f"{d['diff'] * 100:+.1f} [{lo * 100:+.1f}, {hi * 100:+.1f}]{_mark(d)}"
 
 
 def _occ_label(key: str) -> str:
@@ -58,7 +71,7 @@ def table_main(summary: dict, controllers: list[str]) -> Table:
         for c in controllers:
             cells = [rate_cell(g["per_occlusion"][lv]["controllers"][c]) for lv in levels]
             rows.append([f"{gen} {c}", *cells, rate_cell(g["controllers"][c])])
-    return Table("Table I: stable grasp execution across proposal generators and occlusion levels (%, 95 % CI)",
+    return Table("Table I: stable grasp execution across proposal generators and occlusion levels (%, Wilson 95 % CI)",
                  ["method", *map(_occ_label, levels), "overall"], rows)
 
 

@@ -48,6 +48,8 @@ def test_ablation_report_has_table_iii_and_bar_chart(tmp_path):
                      train=TrainSpec("smoke", "/d", ("full", "no-tactile", "bc-ppo", "no-pretraining")))
     md = write_report(tmp_path, summarize(data, ctrls), cfg).read_text()
     assert "Table III" in md and "| w/o policy-visible tactile observations | 50.0 [" in md
-    assert "| w/o residual policy pretraining | 0.0 [0.0, 0.0] (n=4) | -75.0 [" in md
+    # 0 of 4: a Wilson interval, not "0.0 [0.0, 0.0]", and the small-n mark on the rate and the difference
+    assert "| w/o residual policy pretraining | 0.0 [0.0, 49.0] (n=4)\u2020 | -75.0 [" in md
+    assert "\u2020 fewer than 10 admitted trials" in md
     assert (tmp_path / "ablation.png").exists() and not (tmp_path / "report.html").exists()
     assert "Table II:" not in md
