@@ -19,7 +19,7 @@ def _err(r: dict) -> tuple[float, float, float]:
     if not r["n"]:
         return float("nan"), 0.0, 0.0
     lo, hi = r["ci95"]
-    return r["rate"] * 100, (r["rate"] - lo) * 100, (hi - r["rate"]) * 100
+    return r["rate"] * 100, max(0.0, r["rate"] - lo) * 100, max(0.0, hi - r["rate"]) * 100
 
 
 def level_offsets(levels: list[float], n_series: int, spread: float = 0.3) -> tuple[list[float], float]:

@@ -109,3 +109,10 @@ def test_comparison_pairs():
     pairs = comparison_pairs(many)
     assert ("grasptune:no-tactile", "raw") in pairs and ("grasptune:no-tactile", "grasptune:full") in pairs
     assert ("grasptune:full", "grasptune:full") not in pairs and len(pairs) == 4 + 3
+
+
+def test_wilson_ends_are_exact_at_all_and_none():
+    from grasptune_sdk.bench.stats import wilson
+
+    for n in range(1, 60):
+        assert wilson(n, n)[1] == 1.0 and wilson(0, n)[0] == 0.0  # plot whiskers never go negative
