@@ -123,8 +123,8 @@ class SimArm:
         step_q = None if speed is None else speed / 2.0 * m.opt.timestep  # each finger moves half the opening
         for _ in range(SUBSTEPS_PER_CONTROL):
             if step_q is not None:
-                for act in w.ids.act_fingers:
-                    d.ctrl[act] += float(np.clip(self._target_q - d.ctrl[act], -step_q, step_q))
+                for act in w.ids.act_fingers:  # plain floats: np.clip per substep cost ~20 us of overhead
+                    d.ctrl[act] += min(max(self._target_q - float(d.ctrl[act]), -step_q), step_q)
             mujoco.mj_step(m, d)
 
     def stop(self) -> None:

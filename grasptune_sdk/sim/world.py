@@ -87,6 +87,7 @@ class SimWorld:
             raise InvalidInputError("grip_force_n", grip_force_n, f"(0, {MAX_GRIP_FORCE_N}] newtons")
         self.grip_force_n = force
         self._settled = SettleCache()
+        self._occluders: dict[tuple, tuple] = {}
         self._views_cache: dict[tuple, ProposalViews] = {}
         self._obstacles = None
         self._physics: PhysicsDraw | None = None
@@ -224,10 +225,7 @@ class SimWorld:
 
         placement, achieved = parked(), 0.0
         if spec.occlusion > 0:
-            v = DEFAULT_VIEWS
-            placement, achieved = place_occluder_for_coverage(
-                m, d, ids, self.renderer(v["width"], v["height"]), float(spec.occlusion), rng,
-                self._view_poses(1)[0], v["focal_px"])
+            placement, achieved = self._place_occluder(key, spec, rng)
         self._scene = SceneInfo(
             category=spec.category, seed=int(spec.seed), object_pose_base=object_pose(d, o),
             rest_height_m=self._rest_com_z, mass_kg=mass, friction=friction, grip_force_n=phys.grip_force_n,
@@ -235,6 +233,23 @@ class SimWorld:
             occluder=placement, object_source=self._catalogue[spec.category].source,
             workspace_origin=self.workspace_origin(), physics=phys, world=self.config.name)
         return self._scene
+
+    def _place_occluder(self, key: tuple, spec: EpisodeSpec, rng: np.random.Generator) -> tuple:
+        """Plan and measure the occluder (two segmentation renders), or re-apply the one planned for this very
+        episode: every controller of a trial resets to the same scene, and the occluder never touches physics."""
+        m, d, ids = self.model, self.data, self.ids
+        if key in self._occluders:
+            placement, achieved = self._occluders[key]
+            apply_occluder(m, ids.occluder_geom, placement)
+            mujoco.mj_forward(m, d)
+            return placement, achieved
+        v = DEFAULT_VIEWS
+        result = place_occluder_for_coverage(m, d, ids, self.renderer(v["width"], v["height"]), float(spec.occlusion),
+                                             rng, self._view_poses(1)[0], v["focal_px"])
+        self._occluders[key] = result
+        while len(self._occluders) > 2:
+            self._occluders.pop(next(iter(self._occluders)))
+        return result
 
     def _apply_realistic_physics(self, entry: _Entry, phys: PhysicsDraw) -> None:
         """Torsion, table friction, finger and palm friction and the centre of mass of a realistic world.
