@@ -100,7 +100,10 @@ class SimArm:
         d.ctrl[self._world.ids.act_hand] = (t[0], t[1], t[2], yaw)
 
     def command_fingers(self, width_m: float, force_n: float) -> None:
-        """Open/close both fingers toward a pad-to-pad opening ``width_m`` with at most ``force_n`` each."""
+        """Open/close both fingers toward a pad-to-pad opening ``width_m`` with at most ``force_n`` each.
+
+        A force below the gripper's settable minimum is raised to it, as the real driver's count mapping does
+        (a Robotiq 2F-85 cannot squeeze with less than 20 N)."""
         w = self._world
         opening = w.gripper.spec.max_opening_m
         max_force = max(MAX_GRIP_FORCE_N, w.gripper.force_range_n[1])
@@ -109,6 +112,7 @@ class SimArm:
             raise InvalidInputError("width_m", width_m, f"[0, {opening}] metres")
         if not (math.isfinite(force) and 0.0 < force <= max_force):
             raise InvalidInputError("force_n", force_n, f"(0, {max_force:g}] newtons")
+        force = max(force, w.gripper.force_range_n[0])
         self._target_q = min(width, opening) / 2.0
         for act in w.ids.act_fingers:
             if w.gripper.max_speed_m_s is None:
