@@ -25,6 +25,7 @@ from .common import (
 
 ROW_LENGTH = 17
 MAX_DEPTH_M = 0.2  # baseline depths are 0.01-0.04 m; beyond this a column is almost surely misplaced
+MAX_WIDTH_M = 0.5  # GraspNet widths are <= 0.1 m; a width beyond any parallel gripper is a unit or column error
 DEFAULT_HEIGHT_M = 0.02  # graspnetAPI label / baseline finger height
 
 
@@ -58,15 +59,15 @@ def grasp_group_array(source: object) -> np.ndarray:
 
 
 def parse_rows(rows: object, field: str = "rows") -> GraspNetRows:
-    """Validate (N, 17) GraspNet rows: numeric, finite, non-negative width/depth, proper rotations."""
+    """Validate (N, 17) GraspNet rows: numeric, finite, width in (0, 0.5] m, depth in [0, 0.2] m, proper rotations."""
     arr = check_array(grasp_group_array(rows), field, (None, ROW_LENGTH))
     width, depth = arr[:, 1], arr[:, 3]
-    for name, col in (("width", width), ("depth", depth)):
-        limit = MAX_DEPTH_M if name == "depth" else np.inf
-        bad = np.flatnonzero((col < 0) | (col > limit))
-        if bad.size:
-            accepted = f"[0, {MAX_DEPTH_M}] m" if name == "depth" else ">= 0 m"
-            raise InvalidInputError(f"{field}[{int(bad[0])}].{name}", float(col[bad[0]]), accepted)
+    for name, bad, accepted in (("width", (width <= 0) | (width > MAX_WIDTH_M), f"(0, {MAX_WIDTH_M}] m"),
+                                ("depth", (depth < 0) | (depth > MAX_DEPTH_M), f"[0, {MAX_DEPTH_M}] m")):
+        rows_bad = np.flatnonzero(bad)
+        if rows_bad.size:
+            col = width if name == "width" else depth
+            raise InvalidInputError(f"{field}[{int(rows_bad[0])}].{name}", float(col[rows_bad[0]]), accepted)
     rotation = check_rotations(arr[:, 4:13].reshape(-1, 3, 3), field)
     return GraspNetRows(arr[:, 0], width, arr[:, 2], depth, rotation, arr[:, 13:16], arr[:, 16])
 

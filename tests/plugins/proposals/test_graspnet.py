@@ -88,7 +88,7 @@ def test_camera_pose_maps_into_base_frame():
 
 
 def test_widths_clipped_to_gripper_and_scores_native_in_file_order():
-    rows = np.stack([box_top_down_row(0.02, width=0.15), box_top_down_row(0.02, width=0.0)])
+    rows = np.stack([box_top_down_row(0.02, width=0.15), box_top_down_row(0.02, width=0.001)])
     rows[:, 0] = [1.7, 0.3]  # baseline scores may exceed 1
     props = GraspNetAdapter().from_array(rows)
     assert [p.width_m for p in props] == [BUILTIN_GRIPPER.max_opening_m, MIN_WIDTH_M]
@@ -143,6 +143,8 @@ def test_real_graspnetapi_grasp_group_if_installed():
         (lambda r: r + np.where(np.arange(17) == 4, 0.1, 0.0), "orthonormal"),
         (lambda r: r * np.where(np.arange(17) == 3, -1.0, 1.0), "depth"),
         (lambda r: r * np.where(np.arange(17) == 1, -1.0, 1.0), "width"),
+        (lambda r: r * np.where(np.arange(17) == 1, 0.0, 1.0), r"rows\[0\]\.width"),  # zero width
+        (lambda r: np.where(np.arange(17) == 1, 5.0, r), r"rows\[0\]\.width.*\(0, 0.5\] m"),  # 5 m: not a gripper
     ],
 )
 def test_malformed_rows_raise_one_line_error(mutate, match):
