@@ -71,3 +71,19 @@ def test_plugins_cli_json_is_one_document():
     doc = json.loads(res.stdout)
     assert {"name", "kind", "distribution", "available"} <= set(doc[0])
     assert {(d["kind"], d["name"]) for d in doc} == {(c.kind, c.name) for c in COMPONENTS}
+
+
+def test_plugins_table_fits_an_80_column_terminal():
+    import os
+
+    env = dict(os.environ, COLUMNS="80")
+    res = subprocess.run([sys.executable, "-m", "grasptune_cli", "plugins"], capture_output=True, text=True, env=env)
+    assert res.returncode == 0, res.stderr
+    lines = res.stdout.splitlines()
+    assert max(len(line) for line in lines) <= 80
+    rows = [line for line in lines if line.split()[:1] and line.split()[0] in ("proposal", "policy", "arm", "tactile",
+                                                                           "camera", "gripper")]
+    names = {line.split()[1] for line in rows}
+    assert {"vgn", "oracle", "raw", "scripted", "mujoco"} <= names
+    assert len(rows) == len(json.loads(subprocess.run([sys.executable, "-m", "grasptune_cli", "plugins", "--json"],
+                                                      capture_output=True, text=True).stdout))
