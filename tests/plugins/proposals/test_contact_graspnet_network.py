@@ -89,7 +89,9 @@ def test_fps_matches_brute_force_and_breaks_ties_low():
     assert pointnet2.farthest_point_sample(square, 4).tolist() == [0, 2, 1, 3]
 
 
-def test_ball_query_keeps_the_64_lowest_indices_inside_the_radius():
+@pytest.mark.parametrize("dense_pairs", [pointnet2._DENSE_PAIRS, 0], ids=["dense", "binned"])
+def test_ball_query_keeps_the_64_lowest_indices_inside_the_radius(dense_pairs, monkeypatch):
+    monkeypatch.setattr(pointnet2, "_DENSE_PAIRS", dense_pairs)  # 0: every centre bin compared on its own
     rng = np.random.default_rng(1)
     src = np.concatenate([rng.normal(0, 0.01, (400, 3)), rng.uniform(-0.3, 0.3, (1600, 3))]).astype(np.float32)
     rng.shuffle(src)
@@ -107,6 +109,42 @@ def test_ball_query_keeps_the_64_lowest_indices_inside_the_radius():
     assert saw_cap, "the scene must exercise the 64-neighbour cap"
     looped = pointnet2.add_self_loops(edges[0], len(ctr))
     assert looped.source[-len(ctr):].tolist() == list(range(len(ctr)))  # source row i joins centre i
+
+
+def _edgewise_point_conv(conv, features, sources, centres, edges):
+    """The plain formulation: the whole MLP on every edge, then the max (what PyG's PointNetConv does)."""
+    message = sources[edges.source] - centres[edges.centre]
+    if features is not None:
+        message = torch.cat([features[edges.source], message], dim=1)
+    out = conv.local_nn(message)
+    pooled = torch.empty((centres.shape[0], out.shape[1]), dtype=out.dtype)
+    return pooled.scatter_reduce_(0, edges.centre[:, None].expand_as(out), out, reduce="amax", include_self=False)
+
+
+@pytest.mark.parametrize("n_features", [0, 13])
+def test_point_conv_blocks_and_late_relu_bn_equal_the_edgewise_formulation(n_features):
+    """Blocked edges with ReLU + BN after the max give the edge-wise result bit for bit, including BN
+    channels with a negative scale (where the max becomes a min)."""
+    torch.manual_seed(3)
+    conv = pointnet2.PointConv([n_features + 3, 16, 24, 32])
+    with torch.no_grad():
+        for _, _, bn in conv.local_nn:
+            bn.weight.copy_(torch.randn(bn.num_features))  # about half negative
+            bn.bias.copy_(torch.randn(bn.num_features))
+            bn.running_mean.copy_(torch.randn(bn.num_features) * 0.1)
+            bn.running_var.copy_(torch.rand(bn.num_features) + 0.5)
+    conv.eval()
+    assert (conv.local_nn[-1][2].weight < 0).any() and (conv.local_nn[-1][2].weight > 0).any()
+    src = torch.from_numpy(np.random.default_rng(4).uniform(-0.2, 0.2, (3000, 3)).astype(np.float32))
+    centres_idx = pointnet2.farthest_point_sample(src, 400)
+    ctr = src[centres_idx]
+    features = torch.randn(3000, n_features) if n_features else None
+    edges = pointnet2.add_self_loops(pointnet2.ball_query(src, ctr, (0.08,))[0], len(ctr))
+    assert len(edges.centre) > 4 * pointnet2.CHUNK_EDGES  # several blocks
+    with torch.inference_mode():
+        fast = conv(features, src, ctr, edges)
+        plain = _edgewise_point_conv(conv, features, src, ctr, edges)
+    assert torch.equal(fast, plain)
 
 
 def test_knn_interpolate_weights_and_coincident_points():
