@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from typing import Optional
 
 import typer
@@ -17,7 +18,7 @@ def latency(
     n: int = typer.Option(1000, "-n", help="Timed policy steps after the warm-up (>= 100)."),
     warmup: int = typer.Option(100, help="Untimed steps first."),
     jit: bool = typer.Option(False, help="Use the TorchScript path."),
-    json_out: bool = typer.Option(False, "--json", help='One line: {"p50_ms", "p99_ms", "n"}.'),
+    json_out: bool = typer.Option(False, "--json", help='One line: {"p50_ms", "p99_ms", "n", "load_avg_1m"}.'),
 ) -> None:
     """One policy step (encoder + actor, one sample, CPU, one thread) through GraspTunePolicy.act."""
     with user_errors(), json_stdout(json_out):
@@ -26,8 +27,10 @@ def latency(
 
         policy = GraspTunePolicy(checkpoint, num_threads=1, jit=jit)
         res = measure_latency(policy, n=n, warmup=warmup)
+    load_1m = os.getloadavg()[0]  # the p99 depends on the machine's load more than on anything else
     if json_out:
-        emit_json({"p50_ms": res.p50_ms, "p99_ms": res.p99_ms, "n": res.n})
+        emit_json({"p50_ms": res.p50_ms, "p99_ms": res.p99_ms, "n": res.n, "load_avg_1m": round(load_1m, 2)})
     else:
         typer.echo(f"policy step over {res.n} calls, {res.threads} thread: p50 {res.p50_ms:.2f} ms, "
-                   f"p99 {res.p99_ms:.2f} ms, max {res.max_ms:.2f} ms")
+                   f"p99 {res.p99_ms:.2f} ms, max {res.max_ms:.2f} ms (load average {load_1m:.2f}, "
+                   f"{os.cpu_count()} CPUs)")

@@ -4,7 +4,9 @@ It loads an ``actor`` checkpoint (Stage III: encoder + PPO actor; deployed actio
 ``mu_phi(Z)``) or a ``diffusion`` checkpoint (the no-adaptation ablation: DDIM-sampled chunk, first action).
 ``act`` runs under ``torch.inference_mode`` on the calling thread with torch's intra-op threads set to
 ``num_threads`` (1 by default: a contended core gives 3-10x tails with more, specs/learning.md section 6).
-``jit=True`` traces and freezes encoder + actor with TorchScript (~2x lower latency at these sizes).
+The eager actor step runs as :class:`~grasptune_sdk.learn.fast_step.ActorStep` (the same kernels without
+the module-call overhead; bit-identical actions). ``jit=True`` traces and freezes encoder + actor with
+TorchScript instead.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from ..observation import Observation
 from ..protocols import PolicyOutput
 from ..types import GraspProposal
 from .checkpoint import LoadedCheckpoint, load_checkpoint
+from .fast_step import ActorStep
 from .inputs import observation_tensors
 
 DEFAULT_CHECKPOINT = Path(__file__).resolve().parent.parent / "assets" / "policy" / "grasptune_default.pt"
@@ -71,8 +74,8 @@ class GraspTunePolicy:
         mods = self.checkpoint.modules
         if self.kind == "actor":
             self._net: nn.Module = _ActorMean(mods["encoder"], mods["actor"]).eval()
-            if jit:
-                self._net = self._trace(self._net)
+            # what act() runs: the traced module, or the flat eager step over the same parameters
+            self._step = self._trace(self._net) if jit else ActorStep(self._net.encoder, self._net.actor)
         else:
             self._encoder, self._diffusion = mods["encoder"], mods["diffusion"]
 
@@ -92,7 +95,7 @@ class GraspTunePolicy:
         inputs = observation_tensors(obs)
         with torch.inference_mode():
             if self.kind == "actor":
-                a = self._net(*inputs)
+                a = self._step(*inputs)
             else:
                 z = self._encoder.encode(*inputs)
                 a = self._diffusion.sample(z, self.ddim_steps, generator=self._generator)[:, 0]

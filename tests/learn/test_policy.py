@@ -32,6 +32,48 @@ def test_act_contract_and_jit_matches_eager(actor_ckpt):
     assert torch.get_num_threads() == 1
 
 
+def _batch(seeds):
+    from grasptune_sdk.learn.inputs import observation_tensors
+
+    per_obs = [observation_tensors(synthetic_observation(s)) for s in seeds]
+    return tuple(torch.cat(parts) for parts in zip(*per_obs))
+
+
+@pytest.mark.parametrize("variant", ["shipped", "tiny", "no-semantic", "no-tactile"])
+def test_eager_step_is_bit_identical_to_the_modules(variant, tmp_path):
+    """act()'s flat ActorStep against encoder + actor modules, exact equality, batch 1 and 3."""
+    from dataclasses import replace
+
+    from grasptune_sdk.learn.fast_step import ActorStep
+
+    if variant == "shipped":
+        if not policy_mod.DEFAULT_CHECKPOINT.is_file():
+            pytest.skip("no shipped policy")
+        pol = GraspTunePolicy()
+    else:
+        cfg = {"tiny": TINY, "no-semantic": replace(TINY, use_queries=False),
+               "no-tactile": replace(TINY, mask_tactile=True)}[variant]
+        mods = GraspTunePolicy(untrained_checkpoint(tmp_path / "a.pt", cfg)).checkpoint.modules
+        with torch.no_grad():  # untrained heads are near zero: make every layer matter
+            for p in mods["encoder"].parameters():
+                p.add_(0.05 * torch.randn_like(p))
+            mods["actor"].mean_head.weight.mul_(100.0)
+        pol = GraspTunePolicy(save_checkpoint(tmp_path / "b.pt", "actor", mods, {}))
+    net = pol._net
+    step = ActorStep(net.encoder, net.actor)
+    with torch.inference_mode():
+        for seeds in ([0], [1], [2], [3, 4, 5]):
+            inputs = _batch(seeds)
+            expected = net(*inputs)
+            assert torch.equal(step(*inputs), expected), seeds
+            assert expected.abs().max() > 1e-3
+    for seed in range(3):  # and through act(), float32 (4,)
+        obs = synthetic_observation(seed)
+        with torch.inference_mode():
+            expected = net(*_batch([seed]))[0].numpy()
+        np.testing.assert_array_equal(pol.act(obs).action, expected)
+
+
 def test_act_follows_the_observation(actor_ckpt):
     pol = GraspTunePolicy(actor_ckpt)
     with torch.no_grad():  # make the untrained mean head large enough to see a difference
