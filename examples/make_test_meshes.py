@@ -25,7 +25,7 @@ rim = lambda r, z: np.c_[r * np.cos(t), r * np.sin(t), np.full_like(t, z)]  # no
 trimesh.convex.convex_hull(np.r_[rim(0.028, 0.0), rim(0.038, 0.09)]).export(out / "cup.stl")
 bar, stem = trimesh.creation.box([0.10, 0.03, 0.03]), trimesh.creation.box([0.03, 0.03, 0.06])
 stem.apply_translation([0, 0, 0.045])
-trimesh.util.concatenate([bar, stem]).export(out / "t_handle.obj")  # a multi-part OBJ
+trimesh.util.concatenate([bar, stem]).export(out / "t_handle.obj")  # one object, two shells: CoACD splits it
 masses = {"egg": 0.06, "pill_bottle": 0.05, "cup": 0.12, "t_handle": 0.15}
 (out / "objects.json").write_text(json.dumps({k: {"mass_kg": v} for k, v in masses.items()}, indent=2))
 print(f"wrote {len(masses)} meshes to {out}")

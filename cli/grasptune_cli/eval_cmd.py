@@ -209,17 +209,31 @@ def _check_checkpoint(config) -> None:
 
 def _evaluate_with_progress(proto, config, store, execution) -> None:
     from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, SpinnerColumn, TextColumn,
+                               TimeElapsedColumn, TimeRemainingColumn)
 
     from grasptune_sdk.bench import evaluate
 
     tasks = evaluate.pending(config, store)
     n_trials = len(tasks)
     console = Console(stderr=True)
-    with Progress(TextColumn("[progress.description]{task.description}"), BarColumn(), MofNCompleteColumn(),
-                  TimeRemainingColumn(), console=console, transient=False) as bar:
+    with Progress(SpinnerColumn(), TextColumn("[progress.description]{task.description}"), BarColumn(),
+                  MofNCompleteColumn(), TimeElapsedColumn(), TimeRemainingColumn(), console=console,
+                  transient=False) as bar:
         task = bar.add_task("trials", total=n_trials)
         held = {"n": 0, "ok": 0}
+        meshes = {}
+
+        def on_mesh(ev):
+            # CoACD releases the GIL, so the bar (elapsed time, spinner) keeps moving during a decomposition
+            if "task" not in meshes:
+                meshes["task"] = bar.add_task("meshes", total=ev.total)
+            what = "decomposing (CoACD)" if ev.status == "coacd" else "reading convex parts of"
+            if ev.done:
+                bar.update(meshes["task"], advance=1, description=f"meshes: {ev.name}: {ev.n_parts} parts "
+                           f"({ev.status}) in {ev.seconds:.1f} s")
+            else:
+                bar.update(meshes["task"], description=f"meshes: {what} {ev.name} ({ev.index + 1}/{ev.total})")
 
         def on_rows(rows):
             for r in rows:
@@ -228,4 +242,4 @@ def _evaluate_with_progress(proto, config, store, execution) -> None:
             bar.update(task, advance=1, description=f"trials (held {held['ok']}/{held['n']} episodes)")
 
         proto.evaluate_pending(config, store, execution, lambda m: console.print(m, markup=False, highlight=False),
-                               on_rows, tasks=tasks)
+                               on_rows, tasks=tasks, on_mesh=on_mesh)

@@ -51,8 +51,9 @@ def _reusable(rows: dict[str, dict]) -> dict | None:
 
 def run(config: EvalConfig, store: ResultsStore, execution: Execution = Execution(),
         on_rows: Callable[[list[dict]], None] | None = None, log: Callable[[str], None] | None = None,
-        tasks: list[pool.Task] | None = None) -> int:
-    """Run every pending trial (or ``tasks``); returns how many trials were executed now."""
+        tasks: list[pool.Task] | None = None, fns: pool.WorkerFns = pool.DEFAULT_FNS) -> int:
+    """Run every pending trial (or ``tasks``); returns how many trials were executed now. ``fns``: what the
+    local workers run (replaceable in tests)."""
     todo = pending(config, store) if tasks is None else tasks
     if not todo:
         return 0
@@ -66,16 +67,48 @@ def run(config: EvalConfig, store: ResultsStore, execution: Execution = Executio
         if on_rows:
             on_rows(rows)
 
+    # a no-op (hashing the files) when evaluate_pending or an earlier run prepared them already
+    prepare_objects(config, workers=execution.workers or 1)
     init_args = (config.to_json(), str(store.dir.resolve()))
     if execution.ray_address:
         from .ray_backend import run_ray
 
         run_ray(todo, execution.ray_address, execution.workers, init_args, sink, log)
     elif not execution.workers:
-        pool.run_in_process(todo, init_args, sink)
+        pool.run_in_process(todo, init_args, sink, fns)
     else:
-        pool.run_pool(todo, execution.workers, init_args, sink, log)
+        pool.run_pool(todo, execution.workers, init_args, sink, log, fns)
     return len(todo)
+
+
+def mesh_plan(config: EvalConfig) -> list:
+    """:func:`grasptune_sdk.sim.mesh_prep.plan` of ``--objects`` (empty for the built-in catalogue)."""
+    if not config.objects_dir:
+        return []
+    from ..sim import mesh_prep
+
+    return mesh_prep.plan(config.objects_dir)
+
+
+def mesh_estimate_seconds(items: list, workers: int) -> float:
+    """Wall-time estimate of preparing ``items`` (a :func:`mesh_plan`) with ``workers`` processes."""
+    if not items:
+        return 0.0
+    from ..sim import mesh_prep
+
+    return mesh_prep.estimate_seconds(items, workers)
+
+
+def prepare_objects(config: EvalConfig, on_mesh: Callable | None = None, items: list | None = None,
+                    workers: int = 1) -> None:
+    """Decompose (and cache) the ``--objects`` meshes before any trial worker starts (in this process, or
+    ``workers`` helper processes side by side): the trial workers then read the cache instead of each
+    running the same CoACD decompositions. Ray nodes that do not share this machine's cache folder still
+    decompose on their own."""
+    if config.objects_dir:
+        from ..sim import mesh_prep
+
+        mesh_prep.prepare(config.objects_dir, on_event=on_mesh, items=items, workers=workers)
 
 
 def eprint(*args) -> None:

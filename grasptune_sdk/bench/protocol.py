@@ -67,16 +67,26 @@ def train_if_needed(config: EvalConfig, store: ResultsStore, workers: int, log: 
 
 
 def evaluate_pending(config: EvalConfig, store: ResultsStore, execution: Execution, log: Log,
-                     on_rows: Callable[[list[dict]], None] | None = None, tasks: list | None = None) -> int:
+                     on_rows: Callable[[list[dict]], None] | None = None, tasks: list | None = None,
+                     on_mesh: Callable | None = None) -> int:
     """Evaluate every pending trial (``tasks``: ``evaluate.pending`` already computed by the caller), printing a
-    wall-time estimate before and again once measured."""
+    wall-time estimate before (mesh preparation included) and again once measured. ``--objects`` meshes not
+    yet decomposed are prepared here, once, before any worker starts; ``on_mesh`` receives each
+    :class:`~grasptune_sdk.sim.mesh_prep.MeshEvent`."""
     if tasks is None:
         tasks = evaluate.pending(config, store)
     n_workers = execution.workers or 1
     est, source = estimate_eval_seconds(tasks, config.tactile_shape, n_workers, measured_trial_seconds(list(store.rows())))
+    meshes = evaluate.mesh_plan(config) if tasks else []
+    prep = [m for m in meshes if m.status != "cached"]
     n_eps = sum(len(m) for _, m, _ in tasks)
-    log(f"{len(tasks)} trials ({n_eps} episodes) to run; ~{format_duration(est)} estimated with {n_workers} "
-        f"worker(s) ({source})")
+    prep_s = evaluate.mesh_estimate_seconds(prep, n_workers)
+    prep_note = (f", of which ~{format_duration(prep_s)} preparing {len(prep)} of {len(meshes)} meshes "
+                 "(once; cached for later runs)") if prep else ""
+    log(f"{len(tasks)} trials ({n_eps} episodes) to run; ~{format_duration(est + prep_s)} estimated with "
+        f"{n_workers} worker(s) ({source}){prep_note}")
+    if prep:
+        evaluate.prepare_objects(config, on_mesh, meshes, workers=n_workers)
     seen = {"n": 0, "t0": time.time()}
     fresh: list[dict] = []
 
