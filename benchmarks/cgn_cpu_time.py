@@ -11,7 +11,8 @@ not depend on the content much, only on the point count. For each thread count:
 * **side by side**: the whole adapter call ``from_points`` (centring, network, conversion to
   GraspProposals) in two processes, one running the ``--baseline`` revision's code (exported with
   ``git archive``) and one this checkout's, called alternately; median wall and process CPU time of each,
-  their ratio, and whether the two returned the same proposals (SHA-256 of every pose and score);
+  the fastest wall time (the call least disturbed by other load), their ratio, and whether the two
+  returned the same proposals (SHA-256 of every pose and score);
 * **stages** of this checkout: level-0 FPS, the network forward (SA, FP, heads), pose assembly.
 """
 
@@ -78,12 +79,13 @@ def side_by_side(baseline: str, threads: int, repeats: int) -> None:
             runs["before"].append(old.call())
             runs["after"].append(new.call())
     med = {k: {m: statistics.median(r[m] for r in v) for m in ("wall_s", "cpu_s")} for k, v in runs.items()}
+    best = {k: min(r["wall_s"] for r in v) for k, v in runs.items()}  # least disturbed by the machine's load
     same = {r["sha256"] for r in runs["before"] + runs["after"]}
     print(f"from_points, {threads} thread(s), median of {repeats} alternating calls; before = {baseline}, "
           "after = this checkout")
-    print(f"  {'':8} {'wall s':>8} {'cpu s':>8}")
+    print(f"  {'':8} {'wall s':>8} {'cpu s':>8} {'min wall':>9}")
     for k in ("before", "after"):
-        print(f"  {k:8} {med[k]['wall_s']:8.3f} {med[k]['cpu_s']:8.3f}")
+        print(f"  {k:8} {med[k]['wall_s']:8.3f} {med[k]['cpu_s']:8.3f} {best[k]:9.3f}")
     print(f"  after/before: wall {med['after']['wall_s'] / med['before']['wall_s']:.2f}, "
           f"cpu {med['after']['cpu_s'] / med['before']['cpu_s']:.2f}; proposals "
           + ("identical" if len(same) == 1 else f"DIFFER ({sorted(same)})")
