@@ -10,8 +10,10 @@ sides equally, which is what makes a ratio on a shared machine meaningful.
 
 from __future__ import annotations
 
+import atexit
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -35,8 +37,13 @@ for line in sys.stdin:
 
 
 def export(rev: str, dest: Path | None = None) -> Path:
-    """The tree of ``rev`` under ``dest`` (default: a new temporary folder); returns its root."""
-    root = Path(dest or tempfile.mkdtemp(prefix=f"grasptune-{rev[:10]}-"))
+    """The tree of ``rev`` under ``dest`` (default: a new temporary folder, removed when this process
+    exits); returns its root."""
+    if dest is None:
+        root = Path(tempfile.mkdtemp(prefix=f"grasptune-{rev[:10]}-"))
+        atexit.register(shutil.rmtree, root, ignore_errors=True)
+    else:
+        root = Path(dest)
     archive = subprocess.run(["git", "-C", str(REPO), "archive", rev, *TREE_PATHS], check=True,
                              capture_output=True).stdout
     subprocess.run(["tar", "-x", "-C", str(root)], input=archive, check=True)
