@@ -15,8 +15,10 @@ the end, the estimate itself, the decomposition cache files, and the load averag
 from __future__ import annotations
 
 import argparse
+import atexit
 import json
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -64,6 +66,7 @@ def main() -> None:
     ap.add_argument("--generator", default="vgn")
     args = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="grasptune-meshbench-"))
+    atexit.register(shutil.rmtree, tmp, ignore_errors=True)
     objects = tmp / "meshes"
     subprocess.run([sys.executable, str(sidebyside.REPO / "examples" / "make_test_meshes.py"), str(objects)],
                    check=True, stdout=subprocess.DEVNULL)
