@@ -29,6 +29,7 @@ RECIPE_GENERATORS: tuple[str, ...] = ("oracle", "vgn")
 """The demonstration sources of the shipped policy's recipe (``grasptune train`` and the held-out / ablation
 protocols collect with these): oracle-only demonstrations never show the grasps on a box's top edge that VGN
 proposes, and a policy trained on them lost those (docs/model_card.md)."""
+RECIPE_PER_CLASS = {"smoke": 2, "default": 20, "paper": 20}  # demonstrations per class, per training preset
 
 
 @dataclass(frozen=True)

@@ -11,12 +11,11 @@ from typing import Optional
 
 import typer
 
-from grasptune_sdk.collect import RECIPE_GENERATORS
+from grasptune_sdk.collect import RECIPE_GENERATORS, RECIPE_PER_CLASS
 from grasptune_sdk.errors import InvalidInputError
 
 from .output import user_errors
 
-COLLECT_PER_CLASS = {"smoke": 2, "default": 20, "paper": 20}
 
 
 def _parse_stage(stage: str) -> list[str]:
@@ -93,7 +92,7 @@ def _collect(data: Path, preset: str, seed: int, workers: int, tactile_res: str,
 
     from .eval_cmd import _shape
 
-    cfg = CollectConfig(classes=tuple(available_categories(None)), per_class=COLLECT_PER_CLASS[preset], seed=seed,
+    cfg = CollectConfig(classes=tuple(available_categories(None)), per_class=RECIPE_PER_CLASS[preset], seed=seed,
                         tactile_shape=_shape(tactile_res), generators=generators)
     reports = collect(cfg, data, workers=workers)
     typer.echo(f"demonstrations: {sum(r.kept for r in reports)} trajectories, "

@@ -88,11 +88,9 @@ def res_text(tactile_shape: tuple[int, int]) -> str:
 
 def ensure_demos(spec: TrainSpec, tactile_shape: tuple[int, int], workers: int) -> None:
     """Collect (or finish collecting) the shared store over all 20 classes; a no-op once complete."""
-    from grasptune_cli.train_cmd import COLLECT_PER_CLASS
+    from ..collect import RECIPE_GENERATORS, RECIPE_PER_CLASS
 
-    from ..collect import RECIPE_GENERATORS
-
-    _cli(["collect", "--out", spec.data_dir, "--classes", "all", "--per-class", str(COLLECT_PER_CLASS[spec.preset]),
+    _cli(["collect", "--out", spec.data_dir, "--classes", "all", "--per-class", str(RECIPE_PER_CLASS[spec.preset]),
           "--seed", str(spec.collect_seed), "--tactile-res", res_text(tactile_shape), "--workers", str(workers),
           "--generators", ",".join(RECIPE_GENERATORS)])
 

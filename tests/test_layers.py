@@ -1,0 +1,23 @@
+"""Layers point down: the core never imports the CLI or the built-in plugins (docs/architecture.md)."""
+
+import ast
+from pathlib import Path
+
+import grasptune_sdk
+
+FORBIDDEN = ("grasptune_cli", "grasptune_plugins")
+
+
+def test_core_imports_neither_the_cli_nor_the_plugins():
+    root = Path(grasptune_sdk.__file__).parent
+    offenders = []
+    for path in sorted(root.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            names = []
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                names = [node.module]
+            offenders += [f"{path.relative_to(root.parent)}:{node.lineno} imports {n}"
+                          for n in names if n.split(".")[0] in FORBIDDEN]
+    assert not offenders, "\n".join(offenders)
