@@ -2,9 +2,9 @@
 
 It implements the Refiner's hooks (``grasptune_episode_start``, ``grasptune_tick``, ``grasptune_step``,
 ``grasptune_episode_end``), so the recorded episode is the benchmark's own loop, not a copy of it. On each
-captured tick it reads the simulator without advancing it: the tactile sensor (one ``mj_forward`` on the current
-state, as every refinement tick does anyway), the wrist depth camera, an offscreen scene render, the TCP and
-object poses. Physics is identical with and without the recorder (tests/replay checks the outcome, the step
+captured tick it reads the simulator without advancing it or touching any sensor's noise stream: the exact
+tactile maps and wrist depth (``peek``: what a real sensor's imperfections would hide, which is what a replay is
+for), an offscreen scene render, the TCP and object poses. Physics is identical with and without the recorder (tests/replay checks the outcome, the step
 count and the final residual).
 """
 
@@ -95,9 +95,9 @@ class EpisodeRecorder:
     def capture(self, run, phase: str | None = None) -> TickFrame:
         """Read the simulator at this instant (never steps it)."""
         w = self.world
-        tactile = w.tactile.read()
-        f = features(tactile.left_m, tactile.right_m, run.area_threshold_m)
-        depth = np.nan_to_num(w.camera.local_depth(), nan=0.0)
+        tactile = w.tactile.peek()
+        f = features(tactile.left_m, tactile.right_m)  # exact maps: the paper's 0.1 mm criterion
+        depth = np.nan_to_num(w.camera.peek(), nan=0.0)
         obj = object_pose(w.data, w.ids.object_qpos)  # sim truth from qpos: for the replay only, never a policy
         state = w.arm.state()
         residual = np.asarray(run.envelope.residual, dtype=np.float64).copy()

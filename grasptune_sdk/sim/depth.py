@@ -192,13 +192,17 @@ class WristDepthCamera:
         """Seed this episode's depth noise (called by the world's ``reset``)."""
         self._rng = np.random.default_rng([int(seed), WRIST_NOISE_STREAM])
 
-    def local_depth(self) -> np.ndarray:
+    def peek(self) -> np.ndarray:
+        """The exact depth image now, for observers (replays): the episode's noise stream stays untouched."""
         w = self._world
         mujoco.mj_kinematics(w.model, w.data)  # poses of this instant, not of the last substep's start
         mujoco.mj_camlight(w.model, w.data)
         renderer = w.renderer(LOCAL_DEPTH_SIZE, LOCAL_DEPTH_SIZE)
-        depth = render_depth(renderer, w.data, w.ids.wrist_camera, self._option)
-        noise = w.config.wrist_depth_noise
+        return render_depth(renderer, w.data, w.ids.wrist_camera, self._option)
+
+    def local_depth(self) -> np.ndarray:
+        depth = self.peek()
+        noise = self._world.config.wrist_depth_noise
         return depth if noise is None else apply_depth_noise(depth, noise, self._rng)
 
     def close(self) -> None:

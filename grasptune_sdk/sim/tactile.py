@@ -107,8 +107,8 @@ class SimTactile:
         self._rng = np.random.default_rng([int(seed), NOISE_STREAM])
         self._corruption = TactileCorruption.draw(model, self.grid_shape, self._rng)
 
-    def read(self) -> TactileFrame:
-        """Run the sensor once on the current state (``mj_forward``; the state does not advance)."""
+    def _exact_maps(self) -> tuple[np.ndarray, np.ndarray]:
+        """The true indentation of both pads now (one ``mj_forward``; the state does not advance)."""
         w = self._world
         m, d = w.model, w.data
         m.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
@@ -117,8 +117,19 @@ class SimTactile:
         finally:
             m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
         left, right = w.taxel_layouts
+        return left.extract(d.sensordata), right.extract(d.sensordata)
+
+    def peek(self) -> TactileFrame:
+        """The exact maps now, for observers (replays): no noise, no latency, and the episode's sensor noise
+        stream untouched, so watching an episode never changes it. Sim truth: never for a policy."""
+        left, right = self._exact_maps()
+        return TactileFrame(left, right, float(self._world.data.time), self._seq)
+
+    def read(self) -> TactileFrame:
+        """What the sensor reports for the current state (``mj_forward``; the state does not advance)."""
+        d = self._world.data
         self._seq += 1
-        maps = (left.extract(d.sensordata), right.extract(d.sensordata))
+        maps = self._exact_maps()
         c = self._corruption
         if c is None:
             return TactileFrame(maps[0], maps[1], float(d.time), self._seq)
