@@ -104,11 +104,12 @@ def test_connection_dropped(ur, make_arm_fresh):
     arm = make_arm_fresh(limits=FAST)
     start_servoing(arm)
     ur.drop_connections()
-    # under load the servo thread may notice first ("servoL failed: Timeout connecting ..."): both name the link
-    assert "connect" in (wait_fault(arm) or "")
+    # under load the servo thread may notice first ("servoL failed: Timeout connecting ..." or "... Connection
+    # reset by peer"): every wording names the link
+    assert "connect" in (wait_fault(arm) or "").lower()
     assert not arm._streamer.active
-    assert "connect" in arm.state().fault
-    with pytest.raises(HardwareError, match="connect"):
+    assert "connect" in arm.state().fault.lower()
+    with pytest.raises(HardwareError, match="(?i)connect"):
         arm.servo_tcp(arm.state().tcp_pose_base)
     t0 = time.monotonic()
     arm.stop()  # must not call into ur_rtde (its stop commands hang once the link is gone)
