@@ -2,8 +2,9 @@
 
 A heuristic over the row's post-close assessment, the judge's reason and where the object ended (sim truth):
 
-* ``push-out``: no bilateral post-close contact and the object touches neither finger: squeezed or pushed out
-  while the fingers closed (or they closed beside it);
+* ``off-object``: no bilateral post-close contact, the object touches neither finger, and the proposal's TCP lies
+  more than ``OFF_OBJECT_M`` outside the object's bounding box: the fingers closed beside or above it;
+* ``push-out``: the same on a proposal at the object: squeezed or pushed out while the fingers closed;
 * ``one-sided``: no bilateral post-close contact, one finger still on the object: a shallow or one-sided hold;
 * ``rotation``: bilateral contact after closing, then lost with the object turned more than
   ``ROTATION_DEG`` from its rest orientation: it pivoted about the grasp axis and fell;
@@ -16,7 +17,8 @@ from __future__ import annotations
 from collections import Counter, defaultdict
 
 ROTATION_DEG = 20.0
-MODES = ("push-out", "one-sided", "slip", "rotation", "error")
+OFF_OBJECT_M = 0.01
+MODES = ("off-object", "push-out", "one-sided", "slip", "rotation", "error")
 
 
 def failure_mode(row: dict) -> str | None:
@@ -27,7 +29,9 @@ def failure_mode(row: dict) -> str | None:
         return "error"
     reason = str(row.get("reason", ""))
     if not row.get("post_close_ready"):
-        return "push-out" if "neither finger" in reason else "one-sided"
+        if "neither finger" not in reason:
+            return "one-sided"
+        return "off-object" if (row.get("top_to_object_m") or 0.0) > OFF_OBJECT_M else "push-out"
     turned = (row.get("object_rotation_deg") or 0.0) > ROTATION_DEG
     return "rotation" if turned else "slip"
 

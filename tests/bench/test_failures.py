@@ -14,6 +14,7 @@ def test_modes():
     assert failure_mode(row(stable_hold=True)) is None
     assert failure_mode(row(admitted=False)) is None
     assert failure_mode(row(post_close_ready=False)) == "push-out"
+    assert failure_mode(row(post_close_ready=False, top_to_object_m=0.02)) == "off-object"
     assert failure_mode(row(post_close_ready=False, reason="dropped: object touches left finger only, 0.1 cm")) == "one-sided"
     assert failure_mode(row()) == "slip"
     assert failure_mode(row(object_rotation_deg=60.0)) == "rotation"
