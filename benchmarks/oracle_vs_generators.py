@@ -21,6 +21,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 from grasptune_sdk.bench.plan import episode_seed  # noqa: E402
+from grasptune_sdk.errors import NoGraspError  # noqa: E402
 from grasptune_sdk.geometry import invert  # noqa: E402
 from grasptune_sdk.plugins import build_registry  # noqa: E402
 from grasptune_sdk.sim import EpisodeSpec, SimWorld  # noqa: E402
@@ -59,7 +60,10 @@ def main() -> None:
             for trial in range(args.trials):
                 seed = episode_seed(0, category, args.occlusion, trial)
                 scene = world.reset(EpisodeSpec(category, seed=seed, occlusion=args.occlusion))
-                ref = world.oracle_proposal(error=CENTRED_ORACLE).pose
+                try:
+                    ref = world.oracle_proposal(error=CENTRED_ORACLE).pose
+                except NoGraspError:  # the softball fits no grasp of the 85 mm gripper: no reference
+                    continue
                 model = world.oracle_proposal(error=ORACLE_ERRORS["realistic"])
                 errors["oracle-model"].append(grasp_error(ref, model.pose))
                 for name, source in sources.items():
