@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import InvalidInputError, NoGraspError
 from ..geometry import apply_residual
-from ..types import BUILTIN_GRIPPER, GraspProposal
+from ..types import GraspProposal
 from .arm import MAX_GRIP_FORCE_N, SimArm, mat_to_quat
 from .catalogue import ObjectModel, builtin_catalogue
 from .depth import (LOCAL_DEPTH_SIZE, TABLE_IN_WORKSPACE_M, WORKSPACE_SIZE_M, ProposalViews, WristDepthCamera,
