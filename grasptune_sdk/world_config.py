@@ -130,6 +130,7 @@ class WorldConfig:
     tactile: TactileImperfection | None = TactileImperfection()
     oracle_error: OracleError = OracleError()
     screen_observed: bool = True
+    shapes: str = "realistic"  # built-in catalogue: "realistic" (tapered mustard, cone strawberry) or "primitive"
 
     def __post_init__(self) -> None:
         if not 1 <= int(self.proposal_views) <= 64:
@@ -163,7 +164,7 @@ IDEAL = WorldConfig(
     name="ideal", proposal_views=6, depth_noise=None, wrist_depth_noise=None, pad_friction_range=(0.8, 1.0),
     table_friction_range=None, torsion_patch_range_m=None, table_rolling_m=5e-4, finger_friction_follows=False,
     com_offset_sd_m=0.0, settle_max_s=0.4, gripper=BUILTIN_HAND, grip_force_range_n=None, tactile=None,
-    oracle_error=CENTRED_ORACLE, screen_observed=False)
+    oracle_error=CENTRED_ORACLE, screen_observed=False, shapes="primitive")
 WORLDS: dict[str, WorldConfig] = {"realistic": REALISTIC, "ideal": IDEAL}
 DEFAULT_WORLD = "realistic"
 # Each realistic change and the WorldConfig fields it sets (the unit of docs/simulation.md's change-by-change table).
@@ -177,6 +178,7 @@ CHANGES: dict[str, tuple[str, ...]] = {
     "wrist": ("wrist_depth_noise",),
     "oracle": ("oracle_error",),
     "screen": ("screen_observed",),
+    "shapes": ("shapes",),
 }
 
 

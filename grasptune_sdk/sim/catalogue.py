@@ -146,9 +146,61 @@ _MODELS: dict[str, tuple[float, tuple[GeomPart, ...]]] = {
 }
 
 
-def builtin_catalogue() -> dict[str, ObjectModel]:
-    """The paper's 20 classes, keyed by snake_case category name, in :data:`CATEGORIES` order."""
-    return {name: ObjectModel(name, _MODELS[name][0], _MODELS[name][1]) for name in CATEGORIES}
+def _hull(points: np.ndarray) -> GeomPart:
+    """A convex mesh part: the convex hull of ``points`` (N, 3), body frame, metres."""
+    import trimesh
+
+    hull = trimesh.Trimesh(np.asarray(points, dtype=np.float64)).convex_hull
+    return GeomPart("mesh", vertices_m=np.asarray(hull.vertices), faces=np.asarray(hull.faces, dtype=np.int32))
+
+
+def _sphere_points(centre: tuple[float, float, float], r_m: float, n: int = 200) -> np.ndarray:
+    """``n`` points on a sphere (a Fibonacci lattice: deterministic, even)."""
+    k = np.arange(n) + 0.5
+    phi, theta = np.arccos(1 - 2 * k / n), math.pi * (1 + 5 ** 0.5) * k
+    unit = np.stack([np.cos(theta) * np.sin(phi), np.sin(theta) * np.sin(phi), np.cos(phi)], axis=1)
+    return np.asarray(centre) + r_m * unit
+
+
+def _mustard_tapered() -> tuple[GeomPart, ...]:
+    """The YCB mustard bottle's outline: a 97 x 60 mm body 100 mm tall, a shoulder tapering over 50 mm to
+    50 x 40 mm, and the 32 mm cap (175 mm in all, as the box model): a grasp on the shoulder is a slanted,
+    squeezable contact, not a flat face."""
+    body = GeomPart("box", (0.0485, 0.030, 0.050), (0.0, 0.0, -0.025))
+    lo = [(x, y, 0.025) for x in (-0.0485, 0.0485) for y in (-0.030, 0.030)]
+    hi = [(x, y, 0.075) for x in (-0.025, 0.025) for y in (-0.020, 0.020)]
+    cap = GeomPart("cylinder", (0.016, 0.0125), (0.0, 0.0, 0.0875))
+    return (body, _hull(np.array(lo + hi)), cap)
+
+
+def _strawberry_cone() -> tuple[GeomPart, ...]:
+    """The YCB strawberry's cone (55 mm long, 44 mm wide) lying on its side along x: the hull of its 22 mm-radius
+    shoulder and a 6 mm-radius tip; it rests on its sloping flank, so closing fingers push it along its axis."""
+    pts = np.concatenate([_sphere_points((-0.0055, 0.0, 0.0), 0.022), _sphere_points((0.0215, 0.0, 0.0), 0.006, 60)])
+    return (_hull(pts),)
+
+
+# Shapes closer to the real objects where a primitive hides a failure mode (the realistic world's; the ideal
+# world keeps the primitives above, so its episodes stay as they were)
+_REALISTIC_SHAPES = {"mustard_bottle": _mustard_tapered, "strawberry": _strawberry_cone}
+SHAPE_SETS = ("primitive", "realistic")
+
+
+def builtin_catalogue(shapes: str = "primitive") -> dict[str, ObjectModel]:
+    """The paper's 20 classes, keyed by snake_case category name, in :data:`CATEGORIES` order.
+
+    ``shapes="realistic"`` replaces the primitives that hide a real failure mode (a tapered mustard bottle, a
+    cone-shaped strawberry) with closer shapes; sizes and masses stay the YCB ones.
+    """
+    if shapes not in SHAPE_SETS:
+        raise ValueError(f"shapes must be one of {SHAPE_SETS}, got {shapes!r}")
+    out = {}
+    for name in CATEGORIES:
+        mass, parts = _MODELS[name]
+        if shapes == "realistic" and name in _REALISTIC_SHAPES:
+            parts = _REALISTIC_SHAPES[name]()
+        out[name] = ObjectModel(name, mass, parts)
+    return out
 
 
 def part_volume_m3(part: GeomPart) -> float:

@@ -92,7 +92,7 @@ class SimWorld:
         self._obstacles = None
         self._physics: PhysicsDraw | None = None
         if objects_dir is None:
-            self._catalogue: dict[str, ObjectModel] = builtin_catalogue()
+            self._catalogue: dict[str, ObjectModel] = builtin_catalogue(self.config.shapes)
         else:
             from .meshes import load_objects_dir
 

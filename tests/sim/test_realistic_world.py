@@ -134,3 +134,18 @@ def test_oracle_error_is_seeded_and_centred_oracle_has_none(real):
     com = real.data.xipos[real.ids.object_body]
     assert np.linalg.norm(centred.pose[:2, 3] - com[:2]) < 0.03
     assert not np.array_equal(centred.pose, a.pose)
+
+
+def test_realistic_shapes_replace_the_primitives_that_hide_failures(real, ideal):
+    from grasptune_sdk.sim.shapes import object_mesh
+
+    for name, kinds in (("mustard_bottle", {"box", "mesh", "cylinder"}), ("strawberry", {"mesh"})):
+        model = real._catalogue[name]
+        assert {p.kind for p in model.parts} == kinds
+        assert model.mass_kg == ideal._catalogue[name].mass_kg  # the YCB mass either way
+    ext = lambda m: object_mesh(m).extents  # noqa: E731
+    assert ext(real._catalogue["strawberry"]) == pytest.approx([0.055, 0.044, 0.044], abs=1e-3)
+    assert ext(real._catalogue["mustard_bottle"]) == pytest.approx(ext(ideal._catalogue["mustard_bottle"]), abs=1e-3)
+    assert {p.kind for p in ideal._catalogue["strawberry"].parts} == {"ellipsoid"}
+    real.reset(EpisodeSpec("strawberry", seed=1))  # a mesh object settles and reads tactile like the rest
+    assert real.data.qvel[real.ids.object_dof:real.ids.object_dof + 3] @ np.ones(3) == pytest.approx(0.0, abs=1e-3)
