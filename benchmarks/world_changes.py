@@ -36,7 +36,6 @@ def run_world(world: str, out: Path, args) -> dict:
 def _pending(run_dir: Path) -> bool:
     summary = json.loads((run_dir / "summary.json").read_text())
     cfg = json.loads((run_dir / "run.json").read_text())
-    cfg = cfg.get("config", cfg)
     expected = len(cfg["classes"]) * len(cfg["occlusions"]) * cfg["trials"] * len(cfg.get("generators", [1]))
     return summary["proposals"]["trials"] < expected
 

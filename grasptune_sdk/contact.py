@@ -169,6 +169,11 @@ class ContactTare:
     noise_floor_m: float
 
     @classmethod
+    def untared(cls, threshold_m: float = AREA_THRESHOLD_M) -> "ContactTare":
+        """No baseline (zero) and ``threshold_m``: maps are taken as they come."""
+        return cls(0.0, 0.0, float(threshold_m), 0.0)
+
+    @classmethod
     def from_maps(cls, maps: Sequence[tuple[np.ndarray, np.ndarray]],
                   floor_threshold_m: float = AREA_THRESHOLD_M) -> "ContactTare":
         """A tare from (left, right) map pairs read with nothing touching; the first half builds the baseline,

@@ -72,7 +72,7 @@ class Refiner:
         if not 1 <= int(tare_frames) <= 100:
             raise InvalidInputError("tare_frames", tare_frames, "1..100 tactile reads")
         self.tare_frames = int(tare_frames)
-        self.tare = ContactTare.from_maps([(np.zeros(1), np.zeros(1))], self.area_threshold_m)
+        self.tare = ContactTare.untared(self.area_threshold_m)  # replaced by each episode's own in begin()
         self._reset_episode()
 
     # ------------------------------------------------------------------ episode state
@@ -156,11 +156,15 @@ class Refiner:
         """The no-contact baseline at the pre-grasp pose (fingers open, 5 cm from the proposal)."""
         maps = []
         for _ in range(self.tare_frames):
-            frame = self.tactile.read()
-            if not (np.all(np.isfinite(frame.left_m)) and np.all(np.isfinite(frame.right_m))):
-                raise _Abort("tactile frame is not finite (NaN or inf in the indentation maps)")
+            frame = self._read_tactile()
             maps.append((frame.left_m, frame.right_m))
         self.tare = ContactTare.from_maps(maps, self.area_threshold_m)
+
+    def _read_tactile(self):
+        frame = self.tactile.read()
+        if not (np.all(np.isfinite(frame.left_m)) and np.all(np.isfinite(frame.right_m))):
+            raise _Abort("tactile frame is not finite (NaN or inf in the indentation maps)")
+        return frame
 
     @property
     def opening_command_m(self) -> float:
@@ -183,9 +187,7 @@ class Refiner:
     # ------------------------------------------------------------------ refinement ticks
     def _observe(self) -> Observation:
         t0 = time.perf_counter()
-        frame = self.tactile.read()
-        if not (np.all(np.isfinite(frame.left_m)) and np.all(np.isfinite(frame.right_m))):
-            raise _Abort("tactile frame is not finite (NaN or inf in the indentation maps)")
+        frame = self._read_tactile()
         t1 = time.perf_counter()
         depth = self.camera.local_depth() if self.camera is not None else np.zeros((64, 64), np.float32)
         t2 = time.perf_counter()

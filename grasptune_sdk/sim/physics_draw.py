@@ -17,7 +17,7 @@ from ..world_config import WorldConfig
 
 GRAVITY_M_S2 = 9.81
 IDEAL_TORSION_M = 0.005  # MuJoCo's torsional coefficient: a contact-patch diameter, metres
-TORSION_STREAM = 0x70E5
+PHYSICS_STREAM = 0x70E5
 
 
 @dataclass(frozen=True)
@@ -50,7 +50,7 @@ def draw_physics(cfg: WorldConfig, seed: int, pad_friction: float, mass_kg: floa
     The centre-of-mass offset is Gaussian per axis, clipped to ``com_offset_max_frac`` of the half-extent so it
     stays inside the object.
     """
-    rng = np.random.default_rng([int(seed), TORSION_STREAM])
+    rng = np.random.default_rng([int(seed), PHYSICS_STREAM])
     table_mu = TABLE_FRICTION if cfg.table_friction_range is None else float(rng.uniform(*cfg.table_friction_range))
     if cfg.torsion_patch_range_m is None:
         torsion, table_torsion = IDEAL_TORSION_M, IDEAL_TORSION_M

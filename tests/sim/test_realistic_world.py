@@ -18,9 +18,8 @@ def real():
 
 
 @pytest.fixture(scope="module")
-def ideal():
-    with SimWorld(tactile_shape=(100, 175), world="ideal") as w:
-        yield w
+def ideal(small_world):
+    return small_world  # conftest: the ideal world at 100 x 175
 
 
 def test_draws_follow_the_seed_and_stay_in_their_ranges(real):
@@ -113,9 +112,12 @@ def test_tactile_reads_noise_with_nothing_touching_and_the_refiner_tares_it(real
 def test_screen_judges_by_the_camera_and_the_truth_is_kept_apart(real):
     real.reset(EpisodeSpec("cracker_box", seed=0))
     p = real.oracle_proposal(error=None)
-    assert real.screen(p).admitted == real.screen(p).admitted  # deterministic
     from grasptune_sdk.geometry import translation
     from grasptune_sdk.types import GraspProposal
+
+    lifted = GraspProposal(p.pose @ translation(0.0, 0.0, -0.15), p.width_m, max_opening_m=p.max_opening_m)
+    assert real.screen(lifted).admitted  # 15 cm above the box in free space: the cloud screen does not refuse all
+    assert real.observed_obstacles() is real.observed_obstacles()  # the cloud is built once per episode
 
     sunk = GraspProposal(p.pose @ translation(0.0, 0.03, 0.0), p.width_m, max_opening_m=p.max_opening_m)
     verdict = real.screen(sunk)  # a finger inside the seen face of the box
