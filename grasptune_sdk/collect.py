@@ -30,6 +30,8 @@ RECIPE_GENERATORS: tuple[str, ...] = ("oracle", "vgn")
 protocols collect with these): oracle-only demonstrations never show the grasps on a box's top edge that VGN
 proposes, and a policy trained on them lost those (docs/model_card.md)."""
 RECIPE_PER_CLASS = {"smoke": 2, "default": 20, "paper": 20}  # demonstrations per class, per training preset
+MAX_NO_GRASP = 20  # a class is given up after this many attempts with no proposal at all ...
+NO_GRASP_SHARE = 0.8  # ... when they are at least this share of its attempts
 
 
 @dataclass(frozen=True)
@@ -123,7 +125,12 @@ class ProposalSource:
     def propose(self, world, name: str, category: str, seed: int, noise_mm: float, noise_deg: float,
                 occlusion: float = 0.0):
         """(proposal, source label) for the scene ``(category, seed)`` with the nominal ``occlusion``
-        (fraction of the silhouette in proposal view 0); the world is left reset to it."""
+        (fraction of the silhouette in proposal view 0); the world is left reset to it.
+
+        ``(None, "no-grasp")`` when the generator admits nothing and the oracle has no grasp that fits the
+        gripper either (the softball is wider than the 2F-85 opens at its equator).
+        """
+        from .errors import NoGraspError
         from .sim import EpisodeSpec
 
         scene = world.reset(EpisodeSpec(category=category, seed=seed, occlusion=occlusion))
@@ -132,7 +139,10 @@ class ProposalSource:
                 if world.screen(p).admitted:
                     return p, name
             name = "oracle-fallback"
-        return world.oracle_proposal(noise_mm, noise_deg, rng=np.random.default_rng(seed)), name
+        try:
+            return world.oracle_proposal(noise_mm, noise_deg, rng=np.random.default_rng(seed)), name
+        except NoGraspError:
+            return None, "no-grasp"
 
 
 def run_demo(world, policy, category: str, seed: int, noise_mm: float, noise_deg: float, proposal=None):
@@ -175,25 +185,34 @@ def collect_class(config_json: dict, category: str, out_dir: str) -> ClassReport
     attempt = max((t["attempt"] for t in tried), default=-1) + 1
     policy = ScriptedController()
     source = ProposalSource(cfg.classes)
+    no_grasp = sum(1 for t in tried if t.get("source") == "no-grasp")
     with SimWorld(tactile_shape=cfg.tactile_shape, objects_dir=cfg.objects_dir, grip_force_n=cfg.grip_force_n,
                   world=cfg.world) as world:
-        while kept < cfg.per_class and attempt < cfg.max_attempts_per_class:
+        # a class the sources can rarely propose for (the softball in the 85 mm gripper) is given up early
+        while (kept < cfg.per_class and attempt < cfg.max_attempts_per_class
+               and not (no_grasp >= MAX_NO_GRASP and no_grasp >= NO_GRASP_SHARE * attempt)):
             seed = training_seed(cfg.seed, category, attempt, stream=0)
             noise_mm, noise_deg = oracle_error(seed, cfg.noise_mm_max, cfg.noise_deg_max)
             proposal, label = source.propose(world, cfg.generators[attempt % len(cfg.generators)], category, seed,
                                              noise_mm, noise_deg)
-            steps, outcome = run_demo(world, policy, category, seed, noise_mm, noise_deg, proposal)
-            ok = bool(outcome.stable_hold and outcome.post_close_ready and steps)
+            if proposal is None:
+                steps, reason, ok = [], "no proposal fits the gripper", False
+                no_grasp += 1
+            else:
+                steps, outcome = run_demo(world, policy, category, seed, noise_mm, noise_deg, proposal)
+                ok = bool(outcome.stable_hold and outcome.post_close_ready and steps)
+                reason = outcome.reason
             episode_id = f"{category}-{attempt:04d}"
             if ok:
                 meta = {"post_close_ready": True, "stable_hold": True, "seed": seed, "noise_mm": noise_mm,
-                        "noise_deg": noise_deg, "trigger": outcome.final_close_trigger, "source": label}
+                        "noise_deg": noise_deg, "trigger": outcome.final_close_trigger, "source": label,
+                        "world": cfg.world}
                 writer.write_episode(episode_id, category, _episode_arrays(steps), meta)
                 kept += 1
                 records += len(steps)
             with open(log_path, "a") as fh:
                 fh.write(json.dumps({"attempt": attempt, "seed": seed, "kept": ok, "episode_id": episode_id,
-                                     "n_steps": len(steps), "source": label, "reason": outcome.reason}) + "\n")
+                                     "n_steps": len(steps), "source": label, "reason": reason}) + "\n")
                 fh.flush()
                 os.fsync(fh.fileno())
             attempt += 1

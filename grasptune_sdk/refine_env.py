@@ -64,11 +64,15 @@ class RefineEnv:
         """Start the episode of scene ``(category, seed)``: its oracle error, proposal, approach, first tick.
 
         Returns None when refinement ended at once (readiness on the first tick, or an abort); the episode is
-        then already finished and ``outcome`` is set.
+        then already finished and ``outcome`` is set. Also None, with ``outcome`` None, when no proposal fits
+        the gripper.
         """
         noise_mm, noise_deg = oracle_error(seed, *self.noise)
         proposal, _ = self._source.propose(self.world, self.generator, category, seed, noise_mm, noise_deg,
                                            occlusion=self.occlusion)
+        if proposal is None:  # nothing fits the gripper: no episode (the trainer draws the next one)
+            self.refiner, self.outcome = None, None
+            return None
         self.refiner = Refiner(self.world.arm, self.world.tactile, self._policy, self.world.camera,
                                grip_force_n=self.world.scene.grip_force_n, judge=self.world.judge_hold)
         self.outcome = None
@@ -97,3 +101,32 @@ class RefineEnv:
             post_area_left_px=post.left.area_px if post else 0.0, post_area_right_px=post.right.area_px if post else 0.0,
         )
         return None, info, True
+
+
+class MixedRefineEnv:
+    """Several :class:`RefineEnv` in a fixed rotation: episode ``k`` comes from ``envs[pattern[k mod len]]``.
+
+    Stage III uses it to oversample the hard part of the distribution (for example two hard-world episodes,
+    one realistic oracle episode and one realistic VGN episode in every four); each env keeps its own scene
+    sequence, so the episodes are the same whatever the policy does.
+    """
+
+    def __init__(self, envs, pattern: tuple[int, ...] | None = None) -> None:
+        self.envs = list(envs)
+        self.pattern = tuple(range(len(self.envs))) if pattern is None else tuple(pattern)
+        if not self.envs or not self.pattern or not all(0 <= i < len(self.envs) for i in self.pattern):
+            raise ValueError(f"MixedRefineEnv: pattern {self.pattern} must index the {len(self.envs)} envs")
+        self._k = 0
+        self.current: RefineEnv = self.envs[0]
+
+    def reset(self) -> Observation | None:
+        self.current = self.envs[self.pattern[self._k % len(self.pattern)]]
+        self._k += 1
+        return self.current.reset()
+
+    def step(self, action: np.ndarray):
+        return self.current.step(action)
+
+    @property
+    def outcome(self) -> Outcome | None:
+        return self.current.outcome

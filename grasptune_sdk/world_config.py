@@ -90,7 +90,8 @@ class OracleError:
     sees (noisy depth), ``"com"`` on the true centre of mass. Lateral (TCP x, y) Student-t with ``lateral_df``
     degrees of freedom and scale ``lateral_scale_m``; with probability ``outlier_prob`` the lateral offset is
     instead uniform in ``outlier_range_m`` in a random direction; depth along the approach, yaw, tilt (a
-    random axis in the TCP x-y plane) and width are Gaussian.
+    random axis in the TCP x-y plane) and width are Gaussian, unless a ``*_abs_range`` is set: that error's
+    magnitude is then uniform in the range with a random sign (the hard distribution's upper-range errors).
     """
 
     centre: str = "visible"
@@ -102,11 +103,19 @@ class OracleError:
     yaw_sd_rad: float = math.radians(8.0)
     tilt_sd_rad: float = math.radians(5.0)
     width_sd_m: float = 0.005
+    depth_abs_range_m: tuple[float, float] | None = None
+    yaw_abs_range_rad: tuple[float, float] | None = None
+    tilt_abs_range_rad: tuple[float, float] | None = None
 
 
 CENTRED_ORACLE = OracleError(centre="com", lateral_scale_m=0.0, outlier_prob=0.0, depth_sd_m=0.0, yaw_sd_rad=0.0,
                              tilt_sd_rad=0.0, width_sd_m=0.0)
-ORACLE_ERRORS = {"realistic": OracleError(), "centred": CENTRED_ORACLE}
+# The hard distribution's pose errors (issue 11): every grasp 20-30 mm off laterally in a random direction, yaw
+# 10-15 deg, depth 6-12 mm and tilt 5-10 deg (one to two of the realistic model's standard deviations).
+HARD_ORACLE = OracleError(outlier_prob=1.0, outlier_range_m=(0.020, 0.030),
+                          depth_abs_range_m=(0.006, 0.012), yaw_abs_range_rad=(math.radians(10.0), math.radians(15.0)),
+                          tilt_abs_range_rad=(math.radians(5.0), math.radians(10.0)))
+ORACLE_ERRORS = {"realistic": OracleError(), "centred": CENTRED_ORACLE, "hard": HARD_ORACLE}
 
 
 @dataclass(frozen=True)
@@ -165,7 +174,15 @@ IDEAL = WorldConfig(
     table_friction_range=None, torsion_patch_range_m=None, table_rolling_m=5e-4, finger_friction_follows=False,
     com_offset_sd_m=0.0, settle_max_s=0.4, gripper=BUILTIN_HAND, grip_force_range_n=None, tactile=None,
     oracle_error=CENTRED_ORACLE, screen_observed=False, shapes="primitive")
-WORLDS: dict[str, WorldConfig] = {"realistic": REALISTIC, "ideal": IDEAL}
+# The upper range of sensor imperfection: gain drift, offsets and noise 1.5-2x the realistic figures, 5 % dead
+# taxels, two ticks of latency (a choice, fixed before any measurement: no Xense noise figure is published).
+HARD_TACTILE = TactileImperfection(gain_range=(0.6, 1.4), offset_range_m=(0.0, 1e-4), fixed_pattern_sd_m=2e-5,
+                                   noise_sd_m=4.5e-5, dead_fraction=0.05, latency_ticks=2)
+# The hard evaluation distribution: the realistic world with the upper range of pose errors, the lower third of
+# its friction ranges and the upper range of sensor imperfection (docs/simulation.md, "The hard distribution").
+HARD = replace(REALISTIC, name="hard", pad_friction_range=(0.3, 0.5), table_friction_range=(0.3, 0.5),
+               tactile=HARD_TACTILE, oracle_error=HARD_ORACLE)
+WORLDS: dict[str, WorldConfig] = {"realistic": REALISTIC, "ideal": IDEAL, "hard": HARD}
 DEFAULT_WORLD = "realistic"
 # Each realistic change and the WorldConfig fields it sets (the unit of docs/simulation.md's change-by-change table).
 CHANGES: dict[str, tuple[str, ...]] = {
@@ -185,7 +202,7 @@ CHANGES: dict[str, tuple[str, ...]] = {
 def world_config(name: str | WorldConfig | None = None) -> WorldConfig:
     """The named world, or ``name`` itself when it already is a config.
 
-    A name is a preset (``realistic`` | ``ideal``) optionally followed by changes: ``+change`` takes that
+    A name is a preset (``realistic`` | ``ideal`` | ``hard``) optionally followed by changes: ``+change`` takes that
     change's fields from the realistic world, ``-change`` from the ideal one (``ideal+friction+com``,
     ``realistic-tactile``).
     """

@@ -69,3 +69,23 @@ def test_errors_reach_past_the_demonstrations_and_classes_cycle(world):
         env.reset()
         seen.append(world.scene.category)  # an unfinished episode is simply dropped by the next reset
     assert seen == ["apple", "lemon", "apple", "lemon"]
+
+
+def test_softball_has_no_episode_in_the_85_mm_gripper(world):
+    """The oracle has no grasp for a 97 mm sphere in the 2F-85: begin() yields no episode instead of raising."""
+    env = RefineEnv(world, ("softball",), seed=0)
+    assert env.reset() is None and env.refiner is None and env.outcome is None
+
+
+def test_mixed_env_follows_its_pattern(world):
+    from grasptune_sdk.refine_env import MixedRefineEnv
+
+    a, b = RefineEnv(world, ("apple",), seed=0), RefineEnv(world, ("lemon",), seed=1)
+    mix = MixedRefineEnv([a, b], pattern=(0, 0, 1))
+    seen = []
+    for _ in range(6):
+        mix.reset()
+        seen.append(world.scene.category)
+    assert seen == ["apple", "apple", "lemon"] * 2 and a._episode == 4 and b._episode == 2
+    with pytest.raises(ValueError, match="pattern"):
+        MixedRefineEnv([a], pattern=(0, 1))

@@ -85,7 +85,9 @@ def eval_command(
     grip_force: float = typer.Option(10.0, help="Grip force limit (N) in a world that does not draw one per trial "
                                      "(ideal); the realistic world draws it in the gripper's range."),
     world: str = typer.Option("realistic", help="Simulated world: realistic (one noisy camera, per-trial physics, "
-                              "Robotiq 2F-85, noisy tactile) or ideal (the world of runs before 2026-12-16)."),
+                              "Robotiq 2F-85, noisy tactile), hard (realistic with 20-30 mm / 10-15 deg oracle "
+                              "errors, mu 0.3-0.5 and a noisier sensor) or ideal (the world of runs before "
+                              "2026-12-16); +change / -change compose."),
     views: Optional[int] = typer.Option(None, help="Fused proposal cameras (default: the world's; realistic 1, "
                                         "ideal 6). VGN's own protocol fuses 6."),
     oracle_error: Optional[str] = typer.Option(None, help="Oracle error model: realistic (heavy-tailed, centred on "

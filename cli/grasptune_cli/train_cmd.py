@@ -39,6 +39,9 @@ def train(
                                         "collects, in turn per attempt (see `grasptune collect --generators`)."),
     tactile_res: str = typer.Option("200x350", help="Simulated tactile resolution for collection and PPO."),
     install: bool = typer.Option(False, help="Copy the final policy to the package's shipped default."),
+    stage3_recipe: str = typer.Option("relabel", help="Stage III PPO recipe: relabel (annealed anchor, value "
+                                      "warm-up, DAgger relabelling by the scripted teacher) or anchored (v4's "
+                                      "fixed anchor)."),
 ) -> None:
     """Train GraspTune: Stage I encoder, Stage II diffusion, Stage III distillation and PPO in closed loop."""
     from grasptune_sdk.bench.categories import available_categories
@@ -49,6 +52,10 @@ def train(
         stages = _parse_stage(stage)
         if preset not in PRESETS:
             raise InvalidInputError("preset", preset, " | ".join(PRESETS))
+        from grasptune_sdk.learn.stage3 import RECIPES
+
+        if stage3_recipe not in RECIPES:
+            raise InvalidInputError("stage3-recipe", stage3_recipe, " | ".join(RECIPES))
         if ablation is not None and ablation not in ABLATIONS:
             raise InvalidInputError("ablation", ablation, ", ".join(ABLATIONS))
         excluded = tuple(c.strip() for c in exclude_classes.split(",") if c.strip())
@@ -68,10 +75,11 @@ def train(
             elif s in ("1", "2"):
                 _offline(int(s), data, out, preset, seed, ablation, excluded)
             else:
-                _stage3(data, out, preset, seed, ablation, excluded, tactile_res)
+                _stage3(data, out, preset, seed, ablation, excluded, tactile_res, stage3_recipe)
             timings[s] = time.time() - t0
             typer.echo(f"stage {s}: {timings[s]:.0f} s", err=True)
         report = {"stages": stages, "wall_s": timings, "preset": preset, "seed": seed, "ablation": ablation,
+                  "stage3_recipe": stage3_recipe,
                   "demo_generators": list(generators),
                   "exclude_classes": list(excluded), "data": str(data)}
         (out / "train_report.json").write_text(json.dumps(report, indent=2))
@@ -105,14 +113,13 @@ def _offline(stage: int, data: Path, out: Path, preset: str, seed: int, ablation
     train_stage(stage, data, out, preset=preset, seed=seed, ablation=ablation, exclude_classes=excluded)
 
 
-def _stage3(data: Path, out: Path, preset: str, seed: int, ablation, excluded, tactile_res: str) -> None:
+def _stage3(data: Path, out: Path, preset: str, seed: int, ablation, excluded, tactile_res: str,
+            recipe: str = "relabel") -> None:
     from grasptune_sdk.bench.categories import available_categories
     from grasptune_sdk.learn.ablations import get_ablation
-    from grasptune_sdk.learn.ppo import PPOConfig, PPOTrainer
+    from grasptune_sdk.learn.stage3 import run_stage3
     from grasptune_sdk.learn.train import train_stage
     from grasptune_sdk.learn.trainutil import get_budget
-    from grasptune_sdk.refine_env import RefineEnv
-    from grasptune_sdk.sim import SimWorld
 
     from .eval_cmd import _shape
 
@@ -124,13 +131,12 @@ def _stage3(data: Path, out: Path, preset: str, seed: int, ablation, excluded, t
         shutil.copy(warm, out / "policy.pt")
         return
     classes = tuple(c for c in available_categories(None) if c not in excluded)
-    world = SimWorld(tactile_shape=_shape(tactile_res))
-    n_steps = min(2048, budget.ppo_steps)
-    cfg = PPOConfig(total_steps=budget.ppo_steps, n_steps=n_steps, seed=seed)
-    if ab.warm_start == "none":  # no-pretraining: nothing learnt to stay near, so PPO runs unanchored
-        cfg = replace(cfg, anchor_coef=0.0)
-    try:
-        result = PPOTrainer(warm, lambda: RefineEnv(world, classes, seed=seed), cfg).train(out)
-    finally:
-        world.close()
-    shutil.copy(result.checkpoint, out / "policy.pt")
+    # no-pretraining: nothing learnt to stay near, so PPO runs unanchored
+    report = run_stage3(warm, out, classes, budget.ppo_steps, seed=seed, tactile_shape=_shape(tactile_res),
+                        recipe=recipe, anchored=ab.warm_start != "none",
+                        probe_episodes=8 if preset == "smoke" else 60)
+    d = report.to_json()
+    typer.echo(f"Stage III probe (hard world, training scenes): warm start {d['warm_start']['successes']}/"
+               f"{d['warm_start']['n']}, final {d['final']['successes']}/{d['final']['n']} "
+               f"({d['final_minus_warm']['diff'] * 100:+.1f} points)", err=True)
+    shutil.copy(report.ppo.checkpoint, out / "policy.pt")

@@ -21,6 +21,13 @@ held after PPO, 264/264 after the warm start). This is the KL-to-reference penal
 policies; PPO can still move the mean where the reward gives a consistent signal. Defaults (anchor 3.0, KL stop
 0.02) against (1.0, 0.05) on the same warm start: 264/264 vs 263/264 on that sample, 241 vs 242 of 246 after VGN,
 final yaw residual at +5 deg in 24 % of those oracle episodes for (1.0, 0.05), 8 % for the defaults.
+
+Two schedules for fine-tuning where episodes fail (issue 11), both linear over the actor iterations and off by
+default: ``anchor_final_coef`` anneals the anchor from ``anchor_coef`` (a tight start while the critic is
+still poor, freedom later); ``teacher_coef`` -> ``teacher_final_coef`` weighs DAgger-style relabelling: a
+``teacher(obs) -> action`` (the scripted controller) labels every state the policy itself visits, and the
+actor's mean is pulled toward that label by a squared error. It corrects the distilled policy on states the
+demonstrations never reached, which is where it falls below its teacher.
 """
 
 from __future__ import annotations
@@ -42,7 +49,8 @@ from ..errors import InvalidInputError
 from .checkpoint import load_checkpoint, save_checkpoint
 from .inputs import observation_tensors
 from .reward import RewardInfo, RewardWeights, step_reward
-from .trainutil import progress, save_curves
+from .ppo_log import save_learning_curve, write_iterations_csv
+from .trainutil import progress
 
 __all__ = ["PPOConfig", "PPOTrainer", "PPOResult", "RewardInfo", "RewardWeights", "gae", "step_reward"]
 
@@ -63,6 +71,9 @@ class PPOConfig:
     max_grad_norm: float = 0.5
     target_kl: float | None = 0.02
     anchor_coef: float = 3.0  # weight of KL(pi || pi_warm); 0 = plain PPO
+    anchor_final_coef: float | None = None  # anneal the anchor linearly to this (None: fixed)
+    teacher_coef: float = 0.0  # weight of the DAgger relabelling loss (needs a teacher)
+    teacher_final_coef: float | None = None  # anneal it linearly to this (None: fixed)
     critic_warmup_iters: int = 1
     normalize_reward: bool = True
     max_reset_tries: int = 20
@@ -121,10 +132,13 @@ class PPOTrainer:
     """PPO fine-tuning of an ``actor`` checkpoint (the Stage III warm start) against ``env_factory()``."""
 
     def __init__(self, policy_ckpt: str | os.PathLike[str], env_factory: Callable[[], object],
-                 config: PPOConfig | None = None) -> None:
+                 config: PPOConfig | None = None, teacher: Callable[[object], np.ndarray] | None = None) -> None:
         self.config = cfg = config or PPOConfig()
         if cfg.total_steps < 1 or cfg.n_steps < 1 or cfg.minibatch_size < 1:
             raise InvalidInputError("config", cfg, "total_steps, n_steps, minibatch_size >= 1")
+        if cfg.teacher_coef > 0 and teacher is None:
+            raise InvalidInputError("teacher", None, "a teacher(obs) -> action callable when teacher_coef > 0")
+        self.teacher = teacher if cfg.teacher_coef > 0 or (cfg.teacher_final_coef or 0) > 0 else None
         ckpt = load_checkpoint(policy_ckpt, ("actor",))
         self.source_meta = ckpt.meta
         self.encoder = ckpt.modules["encoder"].requires_grad_(False).eval()
@@ -157,6 +171,7 @@ class PPOTrainer:
     def _rollout(self, n: int, obs, ep: dict) -> tuple[dict, object]:
         z_buf = torch.zeros(n, self.encoder.config.z_dim)
         act = np.zeros((n, 4), np.float32)
+        label = np.zeros((n, 4), np.float32)  # the teacher's action on the policy's own state (DAgger)
         logp, val, rew, raw, done = (np.zeros(n) for _ in range(5))
         for t in range(n):
             z = self._z(obs)
@@ -165,6 +180,8 @@ class PPOTrainer:
                 a = dist.sample()
                 logp[t], val[t] = float(dist.log_prob(a).sum()), float(self.actor.value(z))
             z_buf[t], act[t] = z[0], a[0].numpy()
+            if self.teacher is not None:
+                label[t] = np.clip(self.teacher(obs), -1.0, 1.0)
             next_obs, info, d = self.env.step(np.clip(act[t], -1.0, 1.0))
             d = bool(d) or next_obs is None
             r = self._reward(info, np.clip(act[t], -1.0, 1.0))
@@ -182,7 +199,8 @@ class PPOTrainer:
         with torch.no_grad():
             last_v = float(self.actor.value(self._z(obs)))
         adv, ret = gae(rew, val, done, last_v, self.config.gamma, self.config.gae_lambda)
-        buf = {"z": z_buf, "act": torch.from_numpy(act), "logp": torch.from_numpy(logp).float(),
+        buf = {"z": z_buf, "act": torch.from_numpy(act), "label": torch.from_numpy(label),
+               "logp": torch.from_numpy(logp).float(),
                "val": torch.from_numpy(val).float(), "adv": torch.from_numpy(adv).float(),
                "ret": torch.from_numpy(ret).float(), "raw_reward_mean": float(raw.mean())}
         return buf, obs
@@ -193,10 +211,23 @@ class PPOTrainer:
             ref = self.anchor.distribution(z)
         return kl_divergence(dist, ref).sum(-1).mean()
 
-    def _update(self, buf: dict, actor_on: bool) -> dict[str, float]:
+    def coefficients(self, it: int, n_iters: int) -> tuple[float, float]:
+        """(anchor, teacher) weights at iteration ``it``: linear from the first actor iteration to the last."""
+        cfg = self.config
+        first, last = cfg.critic_warmup_iters, max(cfg.critic_warmup_iters, n_iters - 1)
+        frac = 0.0 if last == first else min(1.0, max(0.0, (it - first) / (last - first)))
+
+        def sched(start: float, end: float | None) -> float:
+            return start if end is None else start + (end - start) * frac
+
+        return sched(cfg.anchor_coef, cfg.anchor_final_coef), sched(cfg.teacher_coef, cfg.teacher_final_coef)
+
+    def _update(self, buf: dict, actor_on: bool, anchor_coef: float | None = None,
+                teacher_coef: float = 0.0) -> dict[str, float]:
         cfg, a = self.config, self.actor
+        anchor_coef = cfg.anchor_coef if anchor_coef is None else anchor_coef
         n = buf["z"].shape[0]
-        stats = {"pg_loss": [], "v_loss": [], "approx_kl": [], "clipfrac": [], "anchor_kl": []}
+        stats = {"pg_loss": [], "v_loss": [], "approx_kl": [], "clipfrac": [], "anchor_kl": [], "teacher_mse": []}
         for _ in range(cfg.update_epochs):
             perm = torch.randperm(n)
             stop = False
@@ -215,9 +246,11 @@ class PPOTrainer:
                 v_clip = buf["val"][mb] + (v - buf["val"][mb]).clamp(-cfg.clip_coef, cfg.clip_coef)
                 v_loss = 0.5 * torch.max((v - buf["ret"][mb]) ** 2, (v_clip - buf["ret"][mb]) ** 2).mean()
                 ent = dist.entropy().sum(-1).mean()
-                anchored = actor_on and cfg.anchor_coef > 0  # the critic warm-up never reads the actor loss
+                anchored = actor_on and anchor_coef > 0  # the critic warm-up never reads the actor loss
                 anchor = self._anchor_kl(z, dist) if anchored else torch.zeros(())
-                actor_loss = pg - cfg.ent_coef * ent + cfg.anchor_coef * anchor
+                relabel = ((dist.mean - buf["label"][mb]) ** 2).sum(-1).mean() if self.teacher is not None \
+                    else torch.zeros(())
+                actor_loss = pg - cfg.ent_coef * ent + anchor_coef * anchor + teacher_coef * relabel
                 loss = cfg.vf_coef * v_loss + (actor_loss if actor_on else 0.0)
                 self.actor_opt.zero_grad(set_to_none=True)
                 self.critic_opt.zero_grad(set_to_none=True)
@@ -231,6 +264,7 @@ class PPOTrainer:
                 stats["pg_loss"].append(float(pg.detach())), stats["v_loss"].append(float(v_loss.detach()))
                 stats["approx_kl"].append(kl)
                 stats["anchor_kl"].append(float(anchor.detach()))
+                stats["teacher_mse"].append(float(relabel.detach()))
                 stats["clipfrac"].append(float(((ratio - 1).abs() > cfg.clip_coef).float().mean()))
                 if actor_on and cfg.target_kl is not None and kl > cfg.target_kl:
                     stop = True
@@ -253,11 +287,14 @@ class PPOTrainer:
                 n = min(cfg.n_steps, cfg.total_steps - done_steps)
                 n_eps_before = len(ep["returns"])
                 buf, obs = self._rollout(n, obs, ep)
-                stats = self._update(buf, actor_on=it >= cfg.critic_warmup_iters)
+                anchor_coef, teacher_coef = self.coefficients(it, n_iters)
+                stats = self._update(buf, actor_on=it >= cfg.critic_warmup_iters, anchor_coef=anchor_coef,
+                                     teacher_coef=teacher_coef)
                 done_steps += n
                 recent = ep["returns"][n_eps_before:]
                 held = ep["success"][n_eps_before:]
-                stats.update(iteration=it, steps=done_steps, episodes=len(recent),
+                stats.update(iteration=it, steps=done_steps, episodes=len(recent), held=int(sum(held)),
+                             anchor_coef=anchor_coef, teacher_coef=teacher_coef,
                              mean_return=float(np.mean(recent)) if recent else float("nan"),
                              success_rate=float(np.mean(held)) if held else float("nan"),
                              std=float(self.actor.std().mean().detach()), reward_mean=buf["raw_reward_mean"])
@@ -267,9 +304,7 @@ class PPOTrainer:
         meta = dict(self.source_meta, stage="3-ppo", ppo=asdict(cfg), ppo_iterations=iterations, wall_s=wall,
                     episodes=len(ep["returns"]))
         path = save_checkpoint(out / name, "actor", {"encoder": self.encoder, "actor": self.actor}, meta)
-        png = save_curves(out / "stage3_ppo.png", {"mean episode return": [s["mean_return"] for s in iterations],
-                                                   "episode success rate": [s["success_rate"] for s in iterations],
-                                                   "value loss": [s["v_loss"] for s in iterations]},
-                          "Stage III PPO", xlabel="iteration")
+        png = save_learning_curve(out / "stage3_ppo.png", iterations)
+        write_iterations_csv(out / "stage3_ppo.csv", iterations)
         (out / "stage3_ppo_history.json").write_text(json.dumps({"iterations": iterations, "wall_s": wall}, indent=1))
         return PPOResult(path, png, iterations, ep["returns"], ep["success"], wall)

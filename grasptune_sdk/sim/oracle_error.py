@@ -45,16 +45,27 @@ def draw_oracle_error(error: OracleError, seed: int) -> OracleErrorDraw:
     else:
         t = rng.standard_t(error.lateral_df, 2) if error.lateral_scale_m > 0 else np.zeros(2)
         lateral = (float(t[0] * error.lateral_scale_m), float(t[1] * error.lateral_scale_m))
+    depth = _error_term(rng, error.depth_sd_m, error.depth_abs_range_m)
+    tilt_axis = float(rng.uniform(0.0, 2.0 * math.pi))
+    tilt = _error_term(rng, error.tilt_sd_rad, error.tilt_abs_range_rad)
+    yaw = _error_term(rng, error.yaw_sd_rad, error.yaw_abs_range_rad)
     return OracleErrorDraw(
-        lateral_m=(float(lateral[0]), float(lateral[1])), depth_m=float(rng.normal(0.0, error.depth_sd_m)),
-        tilt_axis_rad=float(rng.uniform(0.0, 2.0 * math.pi)), tilt_rad=float(rng.normal(0.0, error.tilt_sd_rad)),
-        yaw_rad=float(rng.normal(0.0, error.yaw_sd_rad)), width_m=float(rng.normal(0.0, error.width_sd_m)),
-        outlier=outlier)
+        lateral_m=(float(lateral[0]), float(lateral[1])), depth_m=depth, tilt_axis_rad=tilt_axis, tilt_rad=tilt,
+        yaw_rad=yaw, width_m=float(rng.normal(0.0, error.width_sd_m)), outlier=outlier)
+
+
+def _error_term(rng: np.random.Generator, sd: float, abs_range: tuple[float, float] | None) -> float:
+    """N(0, sd), or a magnitude uniform in ``abs_range`` with a random sign."""
+    if abs_range is None:
+        return float(rng.normal(0.0, sd))
+    magnitude = float(rng.uniform(*abs_range))
+    return magnitude if rng.random() < 0.5 else -magnitude
 
 
 def is_error_free(error: OracleError) -> bool:
     return (error.lateral_scale_m == 0 and error.outlier_prob == 0 and error.depth_sd_m == 0 and error.tilt_sd_rad == 0
-            and error.yaw_sd_rad == 0 and error.width_sd_m == 0)
+            and error.yaw_sd_rad == 0 and error.width_sd_m == 0 and error.depth_abs_range_m is None
+            and error.yaw_abs_range_rad is None and error.tilt_abs_range_rad is None)
 
 
 def apply_oracle_error(pose: np.ndarray, width_m: float, error: OracleError, seed: int,

@@ -121,3 +121,49 @@ def test_anchor_keeps_the_warm_start_where_the_reward_says_nothing(fresh_ckpt, t
     free = _mean_drift(fresh_ckpt, tmp_path, 0.0)
     anchored = _mean_drift(fresh_ckpt, tmp_path, PPOConfig().anchor_coef)
     assert anchored < 0.5 * free, (free, anchored)
+
+
+def test_teacher_relabelling_pulls_the_mean_to_the_teacher(fresh_ckpt, tmp_path):
+    """DAgger relabelling: where the reward says nothing, the teacher's label decides where the mean goes."""
+    torch.manual_seed(0)
+    label = np.array([-0.5, 0.5, 0.2, 0.4], dtype=np.float32)
+    cfg = PPOConfig(total_steps=1024, n_steps=256, update_epochs=4, actor_lr=3e-3, target_kl=None, anchor_coef=0.0,
+                    teacher_coef=5.0, normalize_reward=False)
+    trainer = PPOTrainer(fresh_ckpt, FlatEnv, cfg, teacher=lambda obs: label)
+    zs = torch.cat([trainer._z(synthetic_observation(i)) for i in range(4)])
+    with torch.no_grad():
+        before = float((trainer.actor.mean(zs) - torch.from_numpy(label)).abs().max())
+    result = trainer.train(tmp_path, show_progress=False)
+    with torch.no_grad():
+        after = float((trainer.actor.mean(zs) - torch.from_numpy(label)).abs().max())
+    assert after < 0.3 * before, (before, after)
+    assert result.iterations[-1]["teacher_mse"] < result.iterations[1]["teacher_mse"]
+
+
+def test_teacher_coefficient_needs_a_teacher(fresh_ckpt):
+    from grasptune_sdk.errors import InvalidInputError
+
+    with pytest.raises(InvalidInputError, match="teacher"):
+        PPOTrainer(fresh_ckpt, FakeEnv, PPOConfig(teacher_coef=1.0))
+
+
+def test_schedules_are_linear_over_the_actor_iterations(fresh_ckpt):
+    cfg = PPOConfig(critic_warmup_iters=2, anchor_coef=3.0, anchor_final_coef=0.3, teacher_coef=1.0,
+                    teacher_final_coef=0.0)
+    trainer = PPOTrainer(fresh_ckpt, FakeEnv, cfg, teacher=lambda obs: np.zeros(4))
+    assert trainer.coefficients(0, 11) == (3.0, 1.0) and trainer.coefficients(2, 11) == (3.0, 1.0)
+    assert trainer.coefficients(10, 11) == pytest.approx((0.3, 0.0))
+    assert trainer.coefficients(6, 11) == pytest.approx((1.65, 0.5))  # halfway from iteration 2 to 10
+    fixed = PPOTrainer(fresh_ckpt, FakeEnv, PPOConfig())
+    assert fixed.coefficients(7, 10) == (PPOConfig().anchor_coef, 0.0)
+
+
+def test_learning_record_csv_and_png(fresh_ckpt, tmp_path):
+    import csv
+
+    result = PPOTrainer(fresh_ckpt, lambda: FakeEnv(info=True), PPOConfig(total_steps=64, n_steps=32)).train(
+        tmp_path, show_progress=False)
+    rows = list(csv.DictReader(open(tmp_path / "stage3_ppo.csv")))
+    assert [int(r["iteration"]) for r in rows] == [0, 1] and rows[0]["held"] == "4" and rows[0]["episodes"] == "4"
+    assert float(rows[0]["success_low"]) < 1.0 == float(rows[0]["success_high"])
+    assert result.curves_png.stat().st_size > 10_000
