@@ -47,8 +47,10 @@ DEFAULT_PATTERN: tuple[int, ...] = (0, 1, 0, 2)
 RECIPES: dict[str, PPOConfig] = {
     # the v4 recipe: a fixed KL anchor to the warm start, one critic warm-up iteration
     "anchored": PPOConfig(),
-    # value warm-up of two iterations, the anchor annealed 3.0 -> 0.3, DAgger relabelling by the scripted
-    # teacher annealed 1.0 -> 0.1 (issue 11's candidates from RL fine-tuning of pretrained policies)
+    # value warm-up of two iterations and the anchor annealed 3.0 -> 0.3: more room for PPO late in training
+    "annealed": PPOConfig(critic_warmup_iters=2, anchor_coef=3.0, anchor_final_coef=0.3),
+    # the same plus DAgger relabelling by the scripted teacher, annealed 1.0 -> 0.1 (issue 11's candidates
+    # from RL fine-tuning of pretrained policies)
     "relabel": PPOConfig(critic_warmup_iters=2, anchor_coef=3.0, anchor_final_coef=0.3, teacher_coef=1.0,
                          teacher_final_coef=0.1),
 }

@@ -40,3 +40,17 @@ def test_a_generator_that_admits_nothing_falls_back_to_the_oracle():
 def test_no_generators_is_an_error():
     with pytest.raises(InvalidInputError, match="generators"):
         CollectConfig(classes=("lemon",), generators=())
+
+
+def test_a_class_no_proposal_fits_is_given_up_early(tmp_path):
+    """The softball (97 mm) in the realistic world's 85 mm gripper: the oracle has no grasp; collection logs
+    each attempt and stops the class after MAX_NO_GRASP instead of running all 400 attempts."""
+    from grasptune_sdk.collect import MAX_NO_GRASP, NO_GRASP_SHARE
+
+    cfg = CollectConfig(classes=("softball",), per_class=20, tactile_shape=(100, 175), generators=("oracle",))
+    (report,) = collect(cfg, tmp_path / "demos")
+    attempts = [json.loads(l) for l in (tmp_path / "demos" / "attempts" / "softball.jsonl").read_text().splitlines()]
+    no_grasp = sum(a["source"] == "no-grasp" for a in attempts)
+    # a few noisy views put the visible centre off the equator, where a chord fits: those attempts run
+    assert report.kept < 20 and report.attempts == len(attempts) < 2 * MAX_NO_GRASP
+    assert no_grasp >= MAX_NO_GRASP and no_grasp >= NO_GRASP_SHARE * len(attempts)
