@@ -33,12 +33,12 @@ def build_policy(kind: str, checkpoint: str | None):
 
     registry = build_registry()
     if kind != "grasptune":
-        return registry.create("policy", kind)
+        return registry.make("policy", kind)
     if checkpoint is None:  # inference cost does not depend on the weights
         from grasptune_sdk.learn.latency import untrained_checkpoint
 
         checkpoint = str(untrained_checkpoint(Path(tempfile.mkdtemp()) / "untrained.pt"))
-    return registry.create("policy", "grasptune", checkpoint_path=checkpoint, num_threads=1)
+    return registry.make("policy", "grasptune", {"checkpoint_path": checkpoint, "num_threads": 1})
 
 
 def run(ticks: int, policy_kind: str, checkpoint: str | None) -> dict:

@@ -53,7 +53,7 @@ def main() -> None:
     ap.add_argument("--occlusion", type=float, default=0.0)
     args = ap.parse_args()
     reg = build_registry()
-    sources = {name: reg.create("proposal", name) for name in args.generators.split(",") if name}
+    sources = {name: reg.make("proposal", name) for name in args.generators.split(",") if name}
     errors: dict[str, list[tuple[float, float, float, float]]] = {n: [] for n in [*sources, "oracle-model"]}
     with SimWorld(world="realistic") as world:
         for category in CATEGORIES:

@@ -24,7 +24,7 @@ robot_ip, left, right, proposal_file = sys.argv[1:5]
 data = json.loads(open(proposal_file).read())  # {"pose": 4x4 T_base_tcp, "width_m": ...}
 proposal = GraspProposal(np.array(data["pose"]), data["width_m"], source=data.get("source", "file"))
 
-policy = build_registry().create("policy", "scripted")  # or "grasptune" with checkpoint_path=...
+policy = build_registry().make("policy", "scripted")  # or ("policy", "grasptune", {"checkpoint_path": ...})
 gripper = RobotiqGripper(robot_ip)  # the URCap socket on the controller, port 63352
 
 with UR5eRTDEArm(robot_ip, gripper=gripper) as arm, \

@@ -21,8 +21,11 @@ from pathlib import Path
 
 import numpy as np
 
+from .bank import select
 from .bench.plan import training_seed
+from .component_options import field_names
 from .errors import InvalidInputError
+from .execution import ExecutionTiming
 
 
 RECIPE_GENERATORS: tuple[str, ...] = ("oracle", "vgn")
@@ -47,6 +50,8 @@ class CollectConfig:
     max_attempts_per_class: int = 400
     generators: tuple[str, ...] = ("oracle",)
     world: str = "realistic"  # the simulated world demonstrations are collected in (grasptune_sdk.world_config)
+    tactile: str = "sim-indentation"  # the simulated tactile backend (a registered 'tactile' component)
+    weights: str | None = None  # generator weights (file or models folder), offered as option 'weights'
 
     def __post_init__(self) -> None:
         if self.per_class < 1:
@@ -60,6 +65,9 @@ class CollectConfig:
         d = asdict(self)
         d["classes"], d["tactile_shape"] = list(self.classes), list(self.tactile_shape)
         d["generators"] = list(self.generators)
+        for key, default in (("tactile", "sim-indentation"), ("weights", None)):
+            if d[key] == default:  # stores collected before these options keep their manifest
+                del d[key]
         return d
 
     @classmethod
@@ -104,42 +112,61 @@ def oracle_error(seed: int, mm_max: float, deg_max: float) -> tuple[float, float
 
 
 class ProposalSource:
-    """Proposals for demonstrations: the perturbed oracle, or a registered generator's top admitted grasp."""
+    """Proposals for demonstrations: a registered generator's top admitted grasp, else the perturbed oracle.
 
-    def __init__(self, classes: tuple[str, ...]) -> None:
+    Every generator, the oracle included, is built by :meth:`~grasptune_sdk.plugins.Registry.make` and screened
+    by the proposal bank (:func:`grasptune_sdk.bank.select`) with the executing Refiner's ``timing``. The oracle's
+    own noise is the attempt's (``noise_mm``, ``noise_deg``), so it is built per attempt; ``options`` are the
+    other generators' (e.g. ``{"vgn": {"weights": ...}}``).
+    """
+
+    def __init__(self, classes: tuple[str, ...], options: dict[str, dict] | None = None,
+                 timing: ExecutionTiming | None = None, registry=None) -> None:
         self.classes = classes
+        self.options = dict(options or {})
+        self.timing = timing or ExecutionTiming()
+        self._registry = registry
         self._generators: dict = {}
 
-    def _generator(self, name: str):
-        if name not in self._generators:
-            from .bench.config import EvalConfig
-            from .bench.runner import build_component
+    @property
+    def registry(self):
+        if self._registry is None:
             from .plugins import build_registry
 
-            config = EvalConfig(generators=(name,), classes=self.classes)
-            self._generators[name] = build_component(build_registry(), "proposal", name, config)
+            self._registry = build_registry()
+        return self._registry
+
+    def _generator(self, name: str, noise_mm: float, noise_deg: float):
+        noise = {k: v for k, v in (("noise_mm", noise_mm), ("noise_deg", noise_deg))
+                 if k in field_names(self.registry.options("proposal", name))}
+        if noise:  # a generator whose error is the attempt's own (the oracle): built for this attempt
+            return self.registry.make("proposal", name, {**self.options.get(name, {}), **noise})
+        if name not in self._generators:
+            self._generators[name] = self.registry.make("proposal", name, self.options.get(name, {}))
         return self._generators[name]
 
     def propose(self, world, name: str, category: str, seed: int, noise_mm: float, noise_deg: float,
                 occlusion: float = 0.0):
         """(proposal, source label) for the scene ``(category, seed)`` with the nominal ``occlusion``
-        (fraction of the silhouette in proposal view 0); the world is left reset to it."""
+        (fraction of the silhouette in proposal view 0); the world is left reset to it. When ``name`` admits
+        nothing, the perturbed oracle is executed anyway, labelled ``oracle-fallback``."""
         from .sim import EpisodeSpec
 
         scene = world.reset(EpisodeSpec(category=category, seed=seed, occlusion=occlusion))
-        if name != "oracle":
-            for p in self._generator(name).propose_sim(world, scene, np.random.default_rng(seed)):
-                if world.screen(p).admitted:
-                    return p, name
-            name = "oracle-fallback"
-        return world.oracle_proposal(noise_mm, noise_deg, rng=np.random.default_rng(seed)), name
+        generator = self._generator(name, noise_mm, noise_deg)
+        picked = select(generator.propose_sim(world, scene, np.random.default_rng(seed)), world.screener(self.timing))
+        if picked.best is not None:
+            return picked.best, name
+        return world.oracle_proposal(noise_mm, noise_deg, rng=np.random.default_rng(seed)), "oracle-fallback"
 
 
-def run_demo(world, policy, category: str, seed: int, noise_mm: float, noise_deg: float, proposal=None):
+def run_demo(world, policy, category: str, seed: int, noise_mm: float, noise_deg: float, proposal=None,
+             tactile=None, observers=None):
     """One scripted episode through the Refiner's stepwise API; returns (steps, outcome).
 
     ``proposal`` (default: the oracle perturbed by ``noise_mm`` / ``noise_deg``) is executed on a freshly
-    reset scene ``(category, seed)`` with that scene's grip force.
+    reset scene ``(category, seed)`` with that scene's grip force, read through ``tactile`` (default: the
+    world's ``sim-indentation``) and reported to ``observers`` (default: the entry points' observer hooks).
     """
     from .refiner import Refiner
     from .sim import EpisodeSpec
@@ -147,8 +174,8 @@ def run_demo(world, policy, category: str, seed: int, noise_mm: float, noise_deg
     scene = world.reset(EpisodeSpec(category=category, seed=seed, occlusion=0.0))
     if proposal is None:
         proposal = world.oracle_proposal(noise_mm, noise_deg, rng=np.random.default_rng(seed))
-    refiner = Refiner(world.arm, world.tactile, policy, world.camera, grip_force_n=scene.grip_force_n,
-                      judge=world.judge_hold)
+    refiner = Refiner(world.arm, tactile if tactile is not None else world.tactile, policy, world.camera,
+                      grip_force_n=scene.grip_force_n, judge=world.judge_hold, observers=observers)
     steps = []
     obs = refiner.begin(proposal)
     while not refiner.done:
@@ -162,6 +189,8 @@ def collect_class(config_json: dict, category: str, out_dir: str) -> ClassReport
     """Collect one class until ``per_class`` episodes are kept (resuming from its attempts log)."""
     from .controllers import ScriptedController
     from .learn.dataset import EpisodeWriter
+    from .observers import Observers
+    from .plugins import build_registry
     from .sim import SimWorld
 
     cfg = CollectConfig.from_json(config_json)
@@ -173,16 +202,21 @@ def collect_class(config_json: dict, category: str, out_dir: str) -> ClassReport
     kept = sum(1 for t in tried if t["kept"] and t["episode_id"] in done_ids)
     records = sum(t.get("n_steps", 0) for t in tried if t["kept"] and t["episode_id"] in done_ids)
     attempt = max((t["attempt"] for t in tried), default=-1) + 1
-    policy = ScriptedController()
-    source = ProposalSource(cfg.classes)
+    registry = build_registry()
+    policy = registry.make("policy", ScriptedController.name)
+    options = {g: {"weights": cfg.weights} for g in cfg.generators
+               if cfg.weights and "weights" in field_names(registry.options("proposal", g))}
+    source = ProposalSource(cfg.classes, options, registry=registry)
+    observers = Observers(registry.plugin_manager)
     with SimWorld(tactile_shape=cfg.tactile_shape, objects_dir=cfg.objects_dir, grip_force_n=cfg.grip_force_n,
                   world=cfg.world) as world:
+        tactile = registry.make("tactile", cfg.tactile, world=world)
         while kept < cfg.per_class and attempt < cfg.max_attempts_per_class:
             seed = training_seed(cfg.seed, category, attempt, stream=0)
             noise_mm, noise_deg = oracle_error(seed, cfg.noise_mm_max, cfg.noise_deg_max)
             proposal, label = source.propose(world, cfg.generators[attempt % len(cfg.generators)], category, seed,
                                              noise_mm, noise_deg)
-            steps, outcome = run_demo(world, policy, category, seed, noise_mm, noise_deg, proposal)
+            steps, outcome = run_demo(world, policy, category, seed, noise_mm, noise_deg, proposal, tactile, observers)
             ok = bool(outcome.stable_hold and outcome.post_close_ready and steps)
             episode_id = f"{category}-{attempt:04d}"
             if ok:

@@ -39,6 +39,17 @@ HISTORY_DIM = 12
 CUE_DIM = 8
 ACTION_DIM = 4
 
+# Named indices into ``state`` (the layout above); readers use these, never bare numbers.
+STATE_AREA_LEFT, STATE_AREA_RIGHT = 0, 1
+STATE_CENTROID_LEFT = slice(2, 4)
+STATE_CENTROID_RIGHT = slice(4, 6)
+STATE_PEAK_LEFT, STATE_PEAK_RIGHT, STATE_BALANCE = 6, 7, 8
+STATE_RESIDUAL = slice(9, 13)
+STATE_OPENING = 13  # finger opening / max opening
+STATE_CLOSE_INCREMENT, STATE_FREEZE, STATE_STRONG_UNILATERAL = 14, 15, 16
+STATE_STRICT_READY, STATE_SOFT_READY, STATE_LEFT_CONTACT, STATE_RIGHT_CONTACT = 17, 18, 19, 20
+STATE_PROGRESS, STATE_WEAK_AREA, STATE_FORWARD_SCALE = 21, 22, 23
+
 
 @dataclass(frozen=True)
 class Observation:
@@ -96,7 +107,8 @@ class ObservationBuilder:
         history = np.zeros((HISTORY_LEN, HISTORY_DIM), dtype=np.float32)
         for i, entry in enumerate(self._history):
             history[HISTORY_LEN - len(self._history) + i] = entry
-        entry = np.array([state[0], state[1], state[6], state[7], state[8], *res_n, opening_n, close_n,
+        entry = np.array([state[STATE_AREA_LEFT], state[STATE_AREA_RIGHT], state[STATE_PEAK_LEFT],
+                          state[STATE_PEAK_RIGHT], state[STATE_BALANCE], *res_n, opening_n, close_n,
                           decision.forward_scale], dtype=np.float32)
         self._history.append(entry)
         depth = np.nan_to_num(resize_map(depth_m), nan=0.0, posinf=0.0, neginf=0.0)

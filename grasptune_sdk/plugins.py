@@ -15,6 +15,7 @@ from typing import Any, Iterable
 import pluggy
 
 from . import hookspecs
+from .component_options import as_kwargs, build_options, options_type, resources_of
 from .errors import PluginError
 
 KINDS = ("proposal", "tactile", "arm", "gripper", "camera", "policy")
@@ -33,7 +34,8 @@ class ComponentInfo:
     cls: type
 
     def to_json(self) -> dict[str, Any]:
-        return {"name": self.name, "kind": self.kind, "distribution": self.distribution, "available": self.available}
+        return {"name": self.name, "kind": self.kind, "distribution": self.distribution, "available": self.available,
+                "missing": list(self.missing), "summary": self.summary}
 
 
 def _missing_modules(cls: type) -> tuple[str, ...]:
@@ -49,11 +51,17 @@ def _missing_modules(cls: type) -> tuple[str, ...]:
 
 
 class Registry:
-    """Component classes by kind and name. Built per plugin manager, never global."""
+    """Component classes by kind and name. Built per plugin manager, never global.
 
-    def __init__(self) -> None:
+    :meth:`make` is the one way a component is built: ``make(kind, name, options, **resources)``.
+    ``plugin_manager`` is the manager the registry was built from (its observer hooks are the ones the
+    episodes built from this registry report to).
+    """
+
+    def __init__(self, plugin_manager: pluggy.PluginManager | None = None) -> None:
         self._items: dict[tuple[str, str], ComponentInfo] = {}
         self._distribution = "unknown"
+        self.plugin_manager = plugin_manager
 
     def add(self, kind: str, cls: type) -> None:
         """Register ``cls`` (which carries ``cls.name``) as a component of ``kind``."""
@@ -82,8 +90,23 @@ class Registry:
             )
         return info.cls
 
-    def create(self, kind: str, name: str, **kwargs: Any) -> Any:
-        return self.get(kind, name)(**kwargs)
+    def options(self, kind: str, name: str) -> type:
+        """The frozen options dataclass of ``kind`` ``name`` (:mod:`grasptune_sdk.component_options`)."""
+        return options_type(self.get(kind, name))
+
+    def make(self, kind: str, name: str, options: Any = None, **resources: Any) -> Any:
+        """Build ``kind`` ``name`` from ``options`` (its ``Options`` instance, a mapping of its fields, or None
+        for the defaults) and the live ``resources`` it declares (``cls.resources``: e.g. ``world``, ``gripper``).
+
+        Bad options raise :class:`~grasptune_sdk.errors.InvalidInputError` naming the option.
+        """
+        cls = self.get(kind, name)
+        opts = build_options(options_type(cls), options, f"{kind} {name}")
+        extra = [r for r in resources if r not in resources_of(cls)]
+        if extra:
+            raise PluginError(f"{kind} {name!r} takes no {extra[0]!r}; its resources: "
+                              f"{', '.join(resources_of(cls)) or 'none'}")
+        return cls(**resources, **as_kwargs(opts))
 
     def names(self, kind: str) -> list[str]:
         return [n for (k, n) in self._items if k == kind]
@@ -116,7 +139,7 @@ def _distribution_of(pm: pluggy.PluginManager, plugin: object) -> str:
 def build_registry(pm: pluggy.PluginManager | None = None) -> Registry:
     """Call every plugin's ``grasptune_register`` in turn, recording which distribution added what."""
     pm = pm or get_plugin_manager()
-    registry = Registry()
+    registry = Registry(pm)
     for impl in pm.hook.grasptune_register.get_hookimpls():
         registry._distribution = _distribution_of(pm, impl.plugin)
         try:

@@ -26,12 +26,18 @@ class ArmBackend(Protocol):
 
     Only :mod:`grasptune_sdk.envelope` calls :meth:`servo_tcp`; everything else reads state.
     ``sync`` advances (sim) or waits (hardware) one control period.
+
+    Attributes the Refiner reads: ``control_period_s`` (seconds per ``sync``), ``gripper_spec`` (opening
+    limits, metres), ``action_scale`` (the envelope's per-tick step sizes) and ``scripted_speed_m_s``: the
+    TCP speed limit (m/s) that stretches the scripted approach and lift, or None for an arm that follows
+    them at their nominal durations (simulation).
     """
 
     name: ClassVar[str]
     action_scale: ActionScale
     control_period_s: float
     gripper_spec: GripperSpec
+    scripted_speed_m_s: float | None
 
     def state(self) -> ArmState: ...
 
@@ -51,10 +57,15 @@ class ArmBackend(Protocol):
 
 @runtime_checkable
 class TactileBackend(Protocol):
-    """Reads both fingers' indentation maps (metres) on a fixed grid, convention in :mod:`.types`."""
+    """Reads both fingers' indentation maps (metres) on a fixed grid, convention in :mod:`.types`.
+
+    ``area_threshold_m`` is the indentation (metres) above which a taxel counts as in contact: the
+    Refiner's contact features use it (simulation: the paper's 0.1 mm; a real sensor: above its noise).
+    """
 
     name: ClassVar[str]
     grid_shape: tuple[int, int]
+    area_threshold_m: float
 
     def read(self) -> TactileFrame: ...
 
@@ -103,10 +114,23 @@ class PolicyOutput:
 class ProposalAdapter(Protocol):
     """Converts a generator's native output to canonical :class:`GraspProposal` s (base frame).
 
-    ``from_file`` converts a saved output; ``from_scene`` (optional) runs the generator on a
-    simulated or real observation. See ``grasptune_sdk.proposals`` for the scene input type.
+    ``from_file`` converts a saved output (``camera_pose``: the 4x4 ``T_base_camera``; None when the file
+    is already in the base frame). Proposals come best first, widths in metres. A generator that can run in
+    simulation also implements :class:`SimProposalAdapter`.
     """
 
     name: ClassVar[str]
 
     def from_file(self, path: str, camera_pose: np.ndarray | None = None) -> list[GraspProposal]: ...
+
+
+@runtime_checkable
+class SimProposalAdapter(ProposalAdapter, Protocol):
+    """A proposal adapter that also runs on a simulated scene (``grasptune eval`` / ``collect`` / ``propose --scene``).
+
+    ``propose_sim(world, scene, rng)``: ``world`` a :class:`~grasptune_sdk.sim.SimWorld` reset to ``scene``
+    (its :class:`~grasptune_sdk.sim.SceneInfo`); ``rng`` the trial's generator for any sampling. Returns
+    base-frame proposals best first for ``world.gripper``; an empty list when it finds none.
+    """
+
+    def propose_sim(self, world, scene, rng: np.random.Generator) -> list[GraspProposal]: ...

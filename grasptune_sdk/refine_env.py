@@ -40,15 +40,22 @@ class RefineEnv:
     """
 
     def __init__(self, world, classes: tuple[str, ...], seed: int = 0, noise_mm_max: float = 30.0,
-                 noise_deg_max: float = 15.0, generator: str = "oracle", occlusion: float = 0.0) -> None:
+                 noise_deg_max: float = 15.0, generator: str = "oracle", occlusion: float = 0.0,
+                 tactile: str = "sim-indentation", registry=None) -> None:
+        from .observers import Observers
+        from .plugins import build_registry
+
         self.world = world
+        self.registry = registry or build_registry()
+        self.tactile = self.registry.make("tactile", tactile, world=world)
+        self.observers = Observers(self.registry.plugin_manager)  # PPO episodes report to observer plugins too
         self.classes = tuple(classes)
         self.seed = seed
         self.noise = (noise_mm_max, noise_deg_max)
         self.generator = generator
         self.occlusion = float(occlusion)
         self._policy = _ExternalActions()
-        self._source = ProposalSource(self.classes)
+        self._source = ProposalSource(self.classes, registry=self.registry)
         self._episode = 0
         self.refiner: Refiner | None = None
         self.outcome: Outcome | None = None  # the finished episode's outcome (None while it runs)
@@ -69,8 +76,9 @@ class RefineEnv:
         noise_mm, noise_deg = oracle_error(seed, *self.noise)
         proposal, _ = self._source.propose(self.world, self.generator, category, seed, noise_mm, noise_deg,
                                            occlusion=self.occlusion)
-        self.refiner = Refiner(self.world.arm, self.world.tactile, self._policy, self.world.camera,
-                               grip_force_n=self.world.scene.grip_force_n, judge=self.world.judge_hold)
+        self.refiner = Refiner(self.world.arm, self.tactile, self._policy, self.world.camera,
+                               grip_force_n=self.world.scene.grip_force_n, judge=self.world.judge_hold,
+                               observers=self.observers)
         self.outcome = None
         obs = self.refiner.begin(proposal)
         if obs is None:

@@ -23,12 +23,13 @@ from typing import Callable
 import numpy as np
 
 from .closure import ClosureConfig, ClosureSchedule
-from .contact import AREA_THRESHOLD_M, ContactTare, features, post_close_ready
+from .contact import ContactTare, features, post_close_ready
 from .envelope import Envelope, EnvelopeBounds
 from .errors import GraspTuneError, InvalidInputError
 from .execution import ExecutionTiming, default_judge
 from .geometry import translation
-from .observation import Observation, ObservationBuilder
+from .observation import STATE_OPENING, Observation, ObservationBuilder
+from .observers import Observers, RunInfo, TickInfo, component_name
 from .types import GraspProposal, Outcome, Phase, StepRecord
 
 
@@ -49,7 +50,8 @@ class Refiner:
     """Executes grasp proposals on ``arm`` with ``tactile`` maps, ``camera`` depth and a ``policy``.
 
     ``judge()`` returns ``(stable_hold, reason)`` after the hold (simulation: the world's judge; default:
-    the fingers still hold something). ``privileged()`` (simulation only) is attached to step records for
+    the fingers still hold something). ``observers`` is the hook relay every episode reports to (default:
+    one built from the ``grasptune`` entry points; :mod:`grasptune_sdk.observers`). ``privileged()`` (simulation only) is attached to step records for
     training targets and reward, and never reaches the policy. ``tare_frames`` tactile reads at the
     pre-grasp pose, before anything can touch, build the episode's :class:`~grasptune_sdk.contact.ContactTare`.
     """
@@ -57,7 +59,8 @@ class Refiner:
     def __init__(self, arm, tactile, policy, camera=None, *, grip_force_n: float = 10.0,
                  closure: ClosureConfig | None = None, bounds: EnvelopeBounds | None = None,
                  timing: ExecutionTiming | None = None, judge: Callable[[], tuple[bool, str]] | None = None,
-                 privileged: Callable[[], object] | None = None, hooks=None, tare_frames: int = 4) -> None:
+                 privileged: Callable[[], object] | None = None, observers: Observers | None = None,
+                 tare_frames: int = 4) -> None:
         if not (0.0 < float(grip_force_n) <= 200.0):
             raise InvalidInputError("grip_force_n", grip_force_n, "(0, 200] newtons")
         self.arm, self.tactile, self.policy, self.camera = arm, tactile, policy, camera
@@ -67,8 +70,8 @@ class Refiner:
         self.timing = timing or ExecutionTiming()
         self.judge = judge or (lambda: default_judge(arm))
         self.privileged = privileged
-        self.hooks = hooks
-        self.area_threshold_m = float(getattr(tactile, "area_threshold_m", AREA_THRESHOLD_M))
+        self.observers = observers if observers is not None else Observers()
+        self.area_threshold_m = float(tactile.area_threshold_m)  # TactileBackend protocol
         if not 1 <= int(tare_frames) <= 100:
             raise InvalidInputError("tare_frames", tare_frames, "1..100 tactile reads")
         self.tare_frames = int(tare_frames)
@@ -85,7 +88,9 @@ class Refiner:
         self._abort_reason = ""
         self._trigger = ""
         self._step = 0
+        self._tick = 0
         self.post_close_ready = None
+        self._opening_cmd_m = float("nan")
 
     @property
     def phase(self) -> Phase:
@@ -119,7 +124,7 @@ class Refiner:
         self.builder = ObservationBuilder(self.arm.gripper_spec.max_opening_m, self.closure_cfg, self.bounds)
         self.policy.reset(proposal)
         self._opening_cmd_m = self.timing.approach_opening_m(proposal.width_m, self.arm.gripper_spec.max_opening_m)
-        self._emit("grasptune_episode_start", proposal=proposal, run=self)
+        self.observers.episode_start(self._run_info(proposal))
         try:
             self._phase = Phase.APPROACH
             self._approach(proposal)
@@ -169,7 +174,7 @@ class Refiner:
     @property
     def opening_command_m(self) -> float:
         """The finger opening (metres) the closure schedule last commanded."""
-        return float(getattr(self, "_opening_cmd_m", float("nan")))
+        return float(self._opening_cmd_m)
 
     def _unwind_fingers(self) -> None:
         """Start the closure schedule from where the fingers are when the approach left them wider than commanded.
@@ -219,13 +224,13 @@ class Refiner:
         record = StepRecord(
             step=self._step, phase=Phase.REFINE, action=np.asarray(action, dtype=np.float64).reshape(-1).copy()
             if np.size(action) else np.zeros(0), sent_delta=sent.delta, residual=sent.residual,
-            clip_reasons=sent.reasons, finger_width_m=float(obs.state[13] * self.arm.gripper_spec.max_opening_m),
+            clip_reasons=sent.reasons, finger_width_m=float(obs.state[STATE_OPENING] * self.arm.gripper_spec.max_opening_m),
             area_left_px=obs.features.left.area_px, area_right_px=obs.features.right.area_px,
             balance=obs.features.balance, latency_s=latency, cue=cue,
             privileged=self.privileged() if self.privileged else None,
         )
         self._trace.append(record)
-        self._emit("grasptune_step", record=record)
+        self.observers.step(record)
         if sent.abort:
             self._fail(sent.abort)
             return StepResult(None, record, True)
@@ -289,7 +294,7 @@ class Refiner:
     def _paced_ticks(self, seconds: float, distance_m: float) -> int:
         """Ticks for a scripted motion: the nominal duration, stretched to the arm's speed limit if it has one
         (the UR5e moves at 0.012 m/s, so its 10 cm lift takes ~8 s instead of 1 s)."""
-        speed = getattr(self.arm, "scripted_speed_m_s", None)
+        speed = self.arm.scripted_speed_m_s  # ArmBackend protocol: None for an arm without a speed limit
         n = self._ticks(seconds)
         if speed:
             n = max(n, int(np.ceil(distance_m / speed / self.arm.control_period_s)))
@@ -297,7 +302,10 @@ class Refiner:
 
     def _sync_checked(self) -> None:
         self.arm.sync()
-        self._emit("grasptune_tick", run=self)
+        self._tick += 1
+        if self.observers.wants("grasptune_tick"):
+            self.observers.tick(TickInfo(self._tick, self._phase, self.envelope.residual.copy(), self._outcome_trigger(),
+                                         bool(self.policy.refines), self._pending))
         fault = self.arm.state().fault
         if fault:
             raise _Abort(f"arm fault: {fault}")
@@ -314,14 +322,18 @@ class Refiner:
         outcome = Outcome(
             stable_hold=stable, phase=self._phase, refinement_steps=len(self._trace), reason=reason,
             trace=tuple(self._trace), final_residual=self.envelope.residual.copy(), held_s=self.timing.hold_s if stable else 0.0,
-            final_close_trigger=self._trigger if self.policy.refines else "raw",
-            post_close_ready=getattr(self, "post_close_ready", None),
+            final_close_trigger=self._outcome_trigger(), post_close_ready=self.post_close_ready,
         )
-        self._emit("grasptune_episode_end", outcome=outcome)
+        self.observers.episode_end(outcome)
         return outcome
 
-    def _emit(self, hook: str, **kwargs) -> None:
-        # an observer implements the hooks it needs (grasptune_tick is the per-control-tick one)
-        fn = getattr(self.hooks, hook, None) if self.hooks is not None else None
-        if fn is not None:
-            fn(**kwargs)
+    def _outcome_trigger(self) -> str:
+        return self._trigger if self.policy.refines else "raw"
+
+    def _run_info(self, proposal: GraspProposal) -> RunInfo:
+        spec = self.arm.gripper_spec
+        return RunInfo(proposal=proposal, arm=component_name(self.arm), tactile=component_name(self.tactile),
+                       camera=None if self.camera is None else component_name(self.camera),
+                       policy=component_name(self.policy), refines=bool(self.policy.refines), gripper=spec.name,
+                       max_opening_m=float(spec.max_opening_m), control_period_s=float(self.arm.control_period_s),
+                       grip_force_n=self.grip_force_n, timing=self.timing)

@@ -20,7 +20,7 @@ def _load_example():
 def test_example_plugin_registers_and_acts():
     mod = _load_example()
     reg = build_registry(get_plugin_manager(extra_plugins=[mod]))
-    policy = reg.create("policy", "centring")
+    policy = reg.make("policy", "centring")
     assert reg.get("proposal", "jittered-oracle") is mod.JitteredOracle
 
     from tests.test_plugins import _observation

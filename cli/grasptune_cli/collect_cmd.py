@@ -12,21 +12,8 @@ import typer
 
 from grasptune_sdk.errors import InvalidInputError
 
-from .eval_cmd import _classes, _shape, require_sim_generator
+from . import options as opt
 from .output import emit_json, json_stdout, user_errors
-
-
-def _generator_names(text: str) -> tuple[str, ...]:
-    """Comma-separated proposal generators, each registered and runnable in simulation."""
-    from grasptune_sdk.plugins import build_registry
-
-    names = tuple(n.strip() for n in text.split(",") if n.strip())
-    registry = build_registry()
-    for name in names:
-        require_sim_generator(registry, name, "generators")
-    if not names:
-        raise InvalidInputError("generators", text, "a comma-separated list, e.g. oracle or oracle,vgn")
-    return names
 
 
 def collect(
@@ -40,6 +27,9 @@ def collect(
                                    "(a generator that admits nothing for a scene falls back to the oracle)."),
     workers: int = typer.Option(1, help="Worker processes (whole classes each)."),
     tactile_res: str = typer.Option("200x350", help="200x350 or 100x175."),
+    tactile: str = typer.Option("sim-indentation", help="Simulated tactile backend (sim-indentation, sim-noisy, ...)."),
+    weights: Optional[str] = typer.Option(None, help="Generator weights (file or models folder) for the generators "
+                                          "that take them (vgn, contact-graspnet)."),
     objects: Optional[Path] = typer.Option(None, help="Mesh folder replacing the catalogue."),
     format: str = typer.Option("store", "--format", help="store (the training store) | lerobot (also write "
                                "OUT/lerobot, a LeRobot dataset; needs the 'lerobot' extra)."),
@@ -58,10 +48,12 @@ def collect(
 
             require_lerobot()  # fail before collecting, not after
         objects_dir = str(objects.resolve()) if objects else None
-        cfg = CollectConfig(classes=_classes(classes, objects_dir), per_class=per_class, seed=seed,
+        cfg = CollectConfig(classes=opt.classes(classes, objects_dir), per_class=per_class, seed=seed,
                             noise_mm_max=noise_mm_max, noise_deg_max=noise_deg_max,
-                            tactile_shape=_shape(tactile_res), objects_dir=objects_dir,
-                            generators=_generator_names(generators))
+                            tactile_shape=opt.tactile_shape(tactile_res), objects_dir=objects_dir,
+                            generators=opt.generator_names(generators), tactile=opt.sim_tactile(tactile),
+                            weights=weights)
+        check_weights(cfg)
         result: dict = {}
 
         def work() -> None:
@@ -91,6 +83,22 @@ def collect(
         typer.echo(f"kept {doc['trajectories']} trajectories, {doc['records']} records in {doc['wall_s']:.0f} s -> {out}")
         if "lerobot" in doc:
             typer.echo(f"LeRobot dataset: {doc['lerobot']['frames']} frames -> {doc['lerobot']['root']}")
+
+
+def check_weights(cfg) -> None:
+    """Build each generator once with the weights, so ``--weights BAD_PATH`` fails before collecting."""
+    from grasptune_sdk.component_options import field_names
+    from grasptune_sdk.plugins import build_registry
+
+    if cfg.weights is None:
+        return
+    registry = build_registry()
+    takers = [g for g in cfg.generators if "weights" in field_names(registry.options("proposal", g))]
+    if not takers:
+        raise InvalidInputError("weights", cfg.weights, f"a generator that takes weights; none of "
+                                f"{', '.join(cfg.generators)} does")
+    for g in takers:
+        registry.make("proposal", g, {"weights": cfg.weights})
 
 
 def _progress(thread: threading.Thread, out: Path, total: int, count_kept) -> None:

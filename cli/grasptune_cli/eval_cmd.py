@@ -10,48 +10,10 @@ import typer
 
 from grasptune_sdk.errors import InvalidInputError
 
+from . import options as opt
 from .output import emit_json, fail, json_stdout, user_errors
 
 MAX_LOCAL_WORKERS = 64
-
-
-def _floats(field: str, text: str) -> tuple[float, ...]:
-    try:
-        return tuple(float(v) for v in text.split(",") if v.strip())
-    except ValueError:
-        raise InvalidInputError(field, text, "comma-separated numbers, e.g. 0,0.2,0.4") from None
-
-
-def _ints(field: str, text: str) -> tuple[int, ...]:
-    try:
-        return tuple(int(v) for v in text.split(",") if v.strip())
-    except ValueError:
-        raise InvalidInputError(field, text, "comma-separated integers, e.g. 0,1,2") from None
-
-
-def _names(text: Optional[str]) -> Optional[tuple[str, ...]]:
-    return None if text is None else tuple(c.strip() for c in text.split(",") if c.strip())
-
-
-def _classes(text: str, objects_dir: Optional[str]) -> tuple[str, ...]:
-    from grasptune_sdk.bench.categories import available_categories
-
-    available = available_categories(objects_dir)
-    if text == "all":
-        return tuple(available)
-    wanted = tuple(c.strip() for c in text.split(",") if c.strip())
-    unknown = [c for c in wanted if c not in available]
-    if unknown or not wanted:
-        raise InvalidInputError("classes", ",".join(unknown) or text, f"'all' or names from: {', '.join(available)}")
-    return wanted
-
-
-def _shape(text: str) -> tuple[int, int]:
-    try:
-        rows, cols = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise InvalidInputError("tactile-res", text, "200x350 or 100x175") from None
-    return rows, cols
 
 
 def eval_command(
@@ -81,6 +43,8 @@ def eval_command(
     out: Optional[Path] = typer.Option(None, help="Results directory (may hold unrelated files)."),
     resume: Optional[Path] = typer.Option(None, help="Continue the interrupted run stored in this directory."),
     tactile_res: str = typer.Option("200x350", help="Simulated tactile resolution: 200x350 or 100x175."),
+    tactile: str = typer.Option("sim-indentation", help="Simulated tactile backend: sim-indentation, sim-noisy "
+                                "(white noise + dead taxels) or a plugin's (see `grasptune plugins`)."),
     objects: Optional[Path] = typer.Option(None, help="Folder of <category>.obj/.stl meshes replacing the catalogue."),
     grip_force: float = typer.Option(10.0, help="Grip force limit (N) in a world that does not draw one per trial "
                                      "(ideal); the realistic world draws it in the gripper's range."),
@@ -131,7 +95,8 @@ def eval_command(
             objects_dir = str(objects.resolve()) if objects else None
             config = _build(out, protocol, preset, generator, controllers, classes, occlusion, trials, seed, seeds,
                             folds, ablations, train_preset, data, objects_dir, noise_mm=noise_mm, noise_deg=noise_deg,
-                            tactile_shape=_shape(tactile_res), grip_force_n=grip_force, weights=weights,
+                            tactile_shape=opt.tactile_shape(tactile_res), tactile=opt.sim_tactile(tactile),
+                            grip_force_n=grip_force, weights=weights,
                             episode_timeout_s=episode_timeout, world=world, views=views, oracle_error=oracle_error,
                             checkpoint=str(Path(checkpoint).resolve()) if checkpoint else None)
             _check_components(config)
@@ -179,30 +144,28 @@ def _build(out: Path, protocol, preset, generator, controllers, classes, occlusi
            ablations, train_preset, data, objects_dir, **rest):
     from grasptune_sdk.bench.options import Request, build_config
 
-    req = Request(protocol=protocol, preset=preset, generators=_names(generator), controllers=_names(controllers),
-                  classes=None if classes is None else _classes(classes, objects_dir),
-                  occlusions=None if occlusion is None else _floats("occlusion", occlusion), trials=trials,
-                  seeds=_ints("seeds", seeds) if seeds else (seed,), folds=_names(folds), ablations=_names(ablations),
+    req = Request(protocol=protocol, preset=preset, generators=opt.names(generator), controllers=opt.names(controllers),
+                  classes=None if classes is None else opt.classes(classes, objects_dir),
+                  occlusions=None if occlusion is None else opt.floats("occlusion", occlusion), trials=trials,
+                  seeds=opt.ints("seeds", seeds) if seeds else (seed,), folds=opt.names(folds),
+                  ablations=opt.names(ablations),
                   train_preset=train_preset, data_dir=str(data) if data else None, objects_dir=objects_dir)
     return build_config(req, out, **rest)
 
 
-def require_sim_generator(registry, name: str, field: str) -> None:
-    """Fail with a message naming ``field`` unless ``name`` is a registered generator that runs in simulation."""
-    if not hasattr(registry.get("proposal", name), "propose_sim"):
-        raise InvalidInputError(field, name, "a generator that runs in simulation (has propose_sim), "
-                                "e.g. oracle, antipodal, vgn")
-
-
 def _check_components(config) -> None:
-    """Fail fast, before any worker starts: unknown names, generators without a simulator hook, no checkpoint."""
+    """Fail fast, before any worker starts: unknown names, generators without a simulator hook, bad generator
+    options (``--weights BAD_PATH``: each generator is built once here, as the workers will), no checkpoint."""
+    from grasptune_sdk.bench.components import check_generator_flags, generator_options
     from grasptune_sdk.bench.config import LEARNED_POLICY
     from grasptune_sdk.bench.plan import split_label
     from grasptune_sdk.plugins import build_registry
 
     reg = build_registry()
     for gen in config.generators:
-        require_sim_generator(reg, gen, "generator")
+        opt.require_sim_generator(reg, gen, "generator")
+        reg.make("proposal", gen, generator_options(reg, config, gen))
+    check_generator_flags(reg, config)
     for label in config.controllers:
         policy, _ = split_label(label)
         reg.get("policy", policy)

@@ -1,6 +1,7 @@
 """The ``grasptune`` command line: wiring only; one module per command.
 
-Plugins add their own sub-commands through the ``grasptune_add_commands(app)`` hook.
+Plugins add their own sub-commands through the ``grasptune_add_commands(app)`` hook: the built-in hardware
+plugin adds ``run``, ``hw check`` and ``xense calibrate`` exactly as a third-party plugin would.
 """
 
 from __future__ import annotations
@@ -9,8 +10,14 @@ import os
 
 import typer
 
+from .bench_cmd import bench_app
+from .collect_cmd import collect
 from .eval_cmd import eval_command
+from .export_cmd import export
 from .plugins_cmd import plugins
+from .propose_cmd import propose
+from .replay_cmd import replay
+from .train_cmd import train
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering before anything imports mujoco
 
@@ -18,35 +25,12 @@ app = typer.Typer(help="GraspTune: tactile-driven refinement of visual grasp pro
                   pretty_exceptions_enable=False, add_completion=False)
 app.command("eval")(eval_command)
 app.command("plugins")(plugins)
-
-
-def _not_yet(name: str, issue: str):
-    def cmd() -> None:
-        typer.echo(f"error: `grasptune {name}` is not implemented yet ({issue})", err=True)
-        raise typer.Exit(2)
-
-    cmd.__doc__ = f"Not implemented yet: {issue}."
-    return cmd
-
-
-def _optional(module: str, attr: str, name: str, issue: str) -> None:
-    try:
-        mod = __import__(f"grasptune_cli.{module}", fromlist=[attr])
-        app.command(name)(getattr(mod, attr))
-    except ImportError:
-        app.command(name)(_not_yet(name, issue))
-
-
-_optional("propose_cmd", "propose", "propose", "the proposal-adapters issue")
-_optional("collect_cmd", "collect", "collect", "the learned-policy issue")
-_optional("train_cmd", "train", "train", "the learned-policy issue")
-_optional("run_cmd", "run", "run", "the hardware issue")
-_optional("replay_cmd", "replay", "replay", "the replay issue")
-_optional("export_cmd", "export", "export", "the LeRobot export issue")
-from .bench_cmd import bench_app  # noqa: E402
-
+app.command("propose")(propose)
+app.command("collect")(collect)
+app.command("train")(train)
+app.command("replay")(replay)
+app.command("export")(export)
 app.add_typer(bench_app, name="bench")
-
 
 
 def _plugin_commands() -> None:

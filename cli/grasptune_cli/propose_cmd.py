@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import inspect
 from pathlib import Path
 from typing import Optional
 
@@ -24,19 +23,6 @@ def _camera_pose(path: Optional[Path]) -> Optional[np.ndarray]:
     if T.shape != (4, 4) or not np.all(np.isfinite(T)):
         raise InvalidInputError("camera-pose", f"array of shape {T.shape}", "a finite 4x4 camera-to-base pose")
     return T.astype(np.float64)
-
-
-def build_adapter(cls, **options):
-    """Instantiate an adapter with the options it accepts; refuse options it does not take."""
-    given = {k: v for k, v in options.items() if v is not None}
-    params = inspect.signature(cls).parameters
-    if not any(p.kind is p.VAR_KEYWORD for p in params.values()):
-        unknown = [k for k in given if k not in params]
-        if unknown:
-            flags = ", ".join("--" + k.replace("_m", "").replace("_", "-") for k in unknown)
-            raise InvalidInputError("options", flags, f"options generator {cls.name!r} accepts: "
-                                    + ", ".join(k for k in params if k != "self"))
-    return cls(**given)
 
 
 def propose(
@@ -61,11 +47,9 @@ def propose(
             fail("give exactly one of --input FILE or --scene CATEGORY")
         if input is not None and not input.is_file():
             raise InvalidInputError("input", str(input), "an existing file")
-        cls = build_registry().get("proposal", generator)
-        options = dict(weights=weights, pad_offset_m=pad_offset, threshold=threshold, top_k=top)
-        if allow_pickle:
-            options["allow_pickle"] = True
-        adapter = build_adapter(cls, **options)
+        options = dict(weights=weights, pad_offset_m=pad_offset, threshold=threshold, top_k=top,
+                       allow_pickle=True if allow_pickle else None)
+        adapter = build_registry().make("proposal", generator, {k: v for k, v in options.items() if v is not None})
         scene_doc = None
         if input is not None:
             proposals = adapter.from_file(str(input), camera_pose=_camera_pose(camera_pose))
@@ -86,22 +70,23 @@ def propose(
 
 
 def _from_scene(adapter, category: str, seed: int, occlusion: float):
+    from grasptune_sdk.bank import select
     from grasptune_sdk.bench.categories import available_categories
+    from grasptune_sdk.execution import ExecutionTiming
+    from grasptune_sdk.protocols import SimProposalAdapter
     from grasptune_sdk.sim import EpisodeSpec, SimWorld
 
     if category not in available_categories(None):
         raise InvalidInputError("scene", category, "a category from: " + ", ".join(available_categories(None)))
-    if not hasattr(adapter, "propose_sim"):
+    if not isinstance(adapter, SimProposalAdapter):
         raise InvalidInputError("generator", adapter.name, "a generator that runs on simulated scenes")
     with SimWorld() as world:
         info = world.reset(EpisodeSpec(category=category, seed=seed, occlusion=occlusion))
-        proposals = list(adapter.propose_sim(world, info, np.random.default_rng(seed)))
-        verdicts = [world.screen(p) for p in proposals]
-    admitted = [p for p, v in zip(proposals, verdicts) if v.admitted]
+        picked = select(adapter.propose_sim(world, info, np.random.default_rng(seed)), world.screener(ExecutionTiming()))
     scene_doc = {
         "category": info.category, "seed": seed, "occlusion_nominal": occlusion,
         "occlusion_achieved": float(getattr(info, "occlusion_achieved", float("nan"))),
         "object_pose": np.asarray(info.object_pose_base).tolist(),
-        "n_proposals": len(proposals), "n_admitted": len(admitted),
+        "n_proposals": picked.n, "n_admitted": picked.n_admitted,
     }
-    return admitted, scene_doc
+    return list(picked.admitted), scene_doc

@@ -5,15 +5,16 @@ from __future__ import annotations
 import json
 import shutil
 import time
-from dataclasses import replace
 from pathlib import Path
 from typing import Optional
 
 import typer
 
-from grasptune_sdk.collect import RECIPE_GENERATORS, RECIPE_PER_CLASS
+from grasptune_sdk.collect import RECIPE_GENERATORS
 from grasptune_sdk.errors import InvalidInputError
+from grasptune_sdk.learn.recipe import StageJob, collect_demos, run_stage
 
+from . import options as opt
 from .output import user_errors
 
 
@@ -38,6 +39,8 @@ def train(
                                         help="Proposal sources for the demonstrations --stage all "
                                         "collects, in turn per attempt (see `grasptune collect --generators`)."),
     tactile_res: str = typer.Option("200x350", help="Simulated tactile resolution for collection and PPO."),
+    tactile: str = typer.Option("sim-indentation", help="Simulated tactile backend for collection and PPO."),
+    weights: Optional[str] = typer.Option(None, help="Generator weights for the demonstrations' generators."),
     install: bool = typer.Option(False, help="Copy the final policy to the package's shipped default."),
 ) -> None:
     """Train GraspTune: Stage I encoder, Stage II diffusion, Stage III distillation and PPO in closed loop."""
@@ -56,19 +59,18 @@ def train(
         unknown = [c for c in excluded if c not in cats]
         if unknown:
             raise InvalidInputError("exclude-classes", ",".join(unknown), "categories from: " + ", ".join(cats))
-        from .collect_cmd import _generator_names
-
-        generators = _generator_names(demo_generators)
+        generators = opt.generator_names(demo_generators, "demo-generators")
+        shape, backend = opt.tactile_shape(tactile_res), opt.sim_tactile(tactile)
         out.mkdir(parents=True, exist_ok=True)
         timings: dict[str, float] = {}
         for s in stages:
             t0 = time.time()
             if s == "collect":
-                _collect(data, preset, seed, workers, tactile_res, generators)
-            elif s in ("1", "2"):
-                _offline(int(s), data, out, preset, seed, ablation, excluded)
+                reports = collect_demos(data, preset, seed, workers, shape, generators, backend, weights)
+                typer.echo(f"demonstrations: {sum(r.kept for r in reports)} trajectories, "
+                           f"{sum(r.records for r in reports)} records", err=True)
             else:
-                _stage3(data, out, preset, seed, ablation, excluded, tactile_res)
+                run_stage(StageJob(s, data, out, preset, seed, ablation, excluded, shape, backend))
             timings[s] = time.time() - t0
             typer.echo(f"stage {s}: {timings[s]:.0f} s", err=True)
         report = {"stages": stages, "wall_s": timings, "preset": preset, "seed": seed, "ablation": ablation,
@@ -83,54 +85,3 @@ def train(
             shutil.copy(final, DEFAULT_CHECKPOINT)
             typer.echo(f"installed {final} as the shipped default {DEFAULT_CHECKPOINT}", err=True)
     typer.echo(f"done: {out} ({', '.join(f'{k} {v:.0f}s' for k, v in timings.items())})")
-
-
-def _collect(data: Path, preset: str, seed: int, workers: int, tactile_res: str,
-             generators: tuple[str, ...] = ("oracle",)) -> None:
-    from grasptune_sdk.bench.categories import available_categories
-    from grasptune_sdk.collect import CollectConfig, collect
-
-    from .eval_cmd import _shape
-
-    cfg = CollectConfig(classes=tuple(available_categories(None)), per_class=RECIPE_PER_CLASS[preset], seed=seed,
-                        tactile_shape=_shape(tactile_res), generators=generators)
-    reports = collect(cfg, data, workers=workers)
-    typer.echo(f"demonstrations: {sum(r.kept for r in reports)} trajectories, "
-               f"{sum(r.records for r in reports)} records", err=True)
-
-
-def _offline(stage: int, data: Path, out: Path, preset: str, seed: int, ablation, excluded) -> None:
-    from grasptune_sdk.learn.train import train_stage
-
-    train_stage(stage, data, out, preset=preset, seed=seed, ablation=ablation, exclude_classes=excluded)
-
-
-def _stage3(data: Path, out: Path, preset: str, seed: int, ablation, excluded, tactile_res: str) -> None:
-    from grasptune_sdk.bench.categories import available_categories
-    from grasptune_sdk.learn.ablations import get_ablation
-    from grasptune_sdk.learn.ppo import PPOConfig, PPOTrainer
-    from grasptune_sdk.learn.train import train_stage
-    from grasptune_sdk.learn.trainutil import get_budget
-    from grasptune_sdk.refine_env import RefineEnv
-    from grasptune_sdk.sim import SimWorld
-
-    from .eval_cmd import _shape
-
-    res = train_stage(3, data, out, preset=preset, seed=seed, ablation=ablation, exclude_classes=excluded)
-    warm = Path(res.checkpoint)
-    budget = get_budget(preset)
-    ab = get_ablation(ablation)
-    if not ab.adapt or budget.ppo_steps <= 0:
-        shutil.copy(warm, out / "policy.pt")
-        return
-    classes = tuple(c for c in available_categories(None) if c not in excluded)
-    world = SimWorld(tactile_shape=_shape(tactile_res))
-    n_steps = min(2048, budget.ppo_steps)
-    cfg = PPOConfig(total_steps=budget.ppo_steps, n_steps=n_steps, seed=seed)
-    if ab.warm_start == "none":  # no-pretraining: nothing learnt to stay near, so PPO runs unanchored
-        cfg = replace(cfg, anchor_coef=0.0)
-    try:
-        result = PPOTrainer(warm, lambda: RefineEnv(world, classes, seed=seed), cfg).train(out)
-    finally:
-        world.close()
-    shutil.copy(result.checkpoint, out / "policy.pt")

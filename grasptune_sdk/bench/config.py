@@ -42,6 +42,7 @@ class TrainSpec:
 class EvalConfig:
     """Everything that defines an evaluation run.
 
+    Components are built from it by :mod:`.components` (which flag becomes which component option).
     ``controllers`` are labels: a registered policy name (``raw``, ``scripted``, ``grasptune``) or, in the
     ablation protocol, ``grasptune:<variant>``. ``seeds`` are base seeds; each one is a replicate with its
     own episode seeds (and, for heldout/ablation, its own training seed). ``folds`` maps a held-out fold
@@ -57,9 +58,10 @@ class EvalConfig:
     noise_mm: float = 0.0
     noise_deg: float = 0.0
     tactile_shape: tuple[int, int] = (200, 350)
+    tactile: str = "sim-indentation"  # the simulated tactile backend (a registered 'tactile' component)
     grip_force_n: float = 10.0
     objects_dir: str | None = None
-    weights: str | None = None
+    weights: str | None = None  # generator weights: a file or a models folder (offered as option 'weights')
     checkpoint: str | None = None
     episode_timeout_s: float = 300.0  # one controller's episode; a hung one becomes an error row (0 = off)
     world: str = "realistic"  # a named simulated world (grasptune_sdk.world_config), e.g. ideal, ideal+friction
@@ -69,7 +71,6 @@ class EvalConfig:
     preset: str | None = None
     folds: dict[str, tuple[str, ...]] = field(default_factory=dict)
     train: TrainSpec | None = None
-    extra: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self._check_lists()
@@ -125,10 +126,6 @@ class EvalConfig:
         """The first base seed."""
         return self.seeds[0]
 
-    def with_checkpoint(self, checkpoint: str | None) -> "EvalConfig":
-        """A copy whose ``checkpoint`` is ``checkpoint`` (how a fold's or variant's policy is built)."""
-        return replace(self, checkpoint=checkpoint)
-
     def to_json(self) -> dict[str, Any]:
         d = asdict(self)
         for key in ("generators", "controllers", "classes", "occlusions", "seeds", "tactile_shape"):
@@ -156,5 +153,6 @@ class EvalConfig:
         d["folds"] = {k: tuple(v) for k, v in (d.get("folds") or {}).items()}
         d.setdefault("world", "ideal")  # runs written before worlds existed ran in what is now the ideal world
         d.pop("world_params", None)
+        d.pop("extra", None)  # runs before the one factory stored an unused 'extra' dict
         d["train"] = TrainSpec.from_json(d["train"]) if d.get("train") else None
         return cls(**d)

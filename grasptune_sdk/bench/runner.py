@@ -22,22 +22,19 @@ from typing import Any
 
 import numpy as np
 
-from ..plugins import build_registry
+from ..bank import select
+from ..execution import ExecutionTiming
+from ..observers import Observers
+from ..plugins import build_registry, get_plugin_manager
 from ..refiner import Refiner
 from ..types import GraspProposal, Outcome
+from .components import generator_options, policy_options
 from .config import EvalConfig
 from .plan import Trial, bind
 
 _WORKER: "TrialWorker | None" = None  # one per local worker process
 PROPOSAL_INFO = ("n_proposals", "n_admitted", "top_to_object_m", "occlusion_achieved", "screen_reason", "draw",
                  "truth_screen")
-
-
-def build_component(registry, kind: str, name: str, config: EvalConfig):
-    """Instantiate a component, passing the run's options to those that take them (``from_eval_config``)."""
-    cls = registry.get(kind, name)
-    factory = getattr(cls, "from_eval_config", None)
-    return factory(config) if factory else cls()
 
 
 class TrialWorker:
@@ -47,28 +44,26 @@ class TrialWorker:
         from ..sim import SimWorld  # imported here: MuJoCo and EGL start only in workers
 
         self.config, self.run_dir = config, Path(run_dir)
-        self.registry = build_registry()
+        pm = get_plugin_manager()
+        self.registry = build_registry(pm)
+        self.observers = Observers(pm)  # every episode reports to the plugins' observer hooks
         self.world = SimWorld(tactile_shape=tuple(config.tactile_shape), objects_dir=config.objects_dir,
                               grip_force_n=config.grip_force_n, world=config.world, views=config.views)
+        self.tactile = self.registry.make("tactile", config.tactile, world=self.world)
+        self.timing = ExecutionTiming()  # the Refiner's timing; the screen checks the poses it executes
         self._sources: dict[str, Any] = {}
         self._policies: dict[tuple[str, str | None], Any] = {}
 
     def source(self, generator: str):
         if generator not in self._sources:
-            self._sources[generator] = build_component(self.registry, "proposal", generator, self.config)
+            self._sources[generator] = self.registry.make(
+                "proposal", generator, generator_options(self.registry, self.config, generator))
         return self._sources[generator]
 
     def policy(self, name: str, checkpoint: str | None):
         key = (name, checkpoint)
         if key not in self._policies:
-            cls = self.registry.get("policy", name)
-            if checkpoint is not None and not hasattr(cls, "from_eval_config"):
-                # a learned policy without the eval hook takes its checkpoint as first argument
-                # (GraspTunePolicy(checkpoint_path)); never fall back to a default checkpoint silently
-                self._policies[key] = cls(checkpoint)
-            else:
-                self._policies[key] = build_component(self.registry, "policy", name,
-                                                      self.config.with_checkpoint(checkpoint))
+            self._policies[key] = self.registry.make("policy", name, policy_options(self.registry, name, checkpoint))
         return self._policies[key]
 
     def propose(self, trial: Trial) -> tuple[GraspProposal | None, dict[str, Any]]:
@@ -76,41 +71,38 @@ class TrialWorker:
 
         scene = self.world.reset(EpisodeSpec(category=trial.category, seed=trial.seed, occlusion=trial.occlusion))
         rng = np.random.default_rng(trial.seed)
-        proposals = list(self.source(trial.generator).propose_sim(self.world, scene, rng))
-        admitted, reasons, n_admitted = None, [], 0
-        for p in proposals:
-            verdict = self.world.screen(p)
-            if verdict.admitted:
-                n_admitted += 1
-                admitted = admitted or p
-            else:
-                reasons.append(verdict.reason)
+        picked = select(self.source(trial.generator).propose_sim(self.world, scene, rng),
+                        self.world.screener(self.timing))
+        admitted = picked.best
         surface = self.world.object_points_base()
         info = {
-            "n_proposals": len(proposals), "n_admitted": n_admitted,
+            "n_proposals": picked.n, "n_admitted": picked.n_admitted,
             "top_to_object_m": _box_distance(admitted.pose[:3, 3], surface) if admitted is not None else None,
             "occlusion_achieved": float(getattr(scene, "occlusion_achieved", float("nan"))),
-            "screen_reason": reasons[0] if (reasons and admitted is None) else "",
+            "screen_reason": picked.rejection,
             "draw": self.world.physics.to_json(),
             # what the true geometry says of the admitted proposal (the screen itself saw only the camera's cloud)
-            "truth_screen": self.world.screen_truth(admitted).reason if admitted is not None else None,
+            "truth_screen": self.world.screen_truth(admitted, timing=self.timing).reason if admitted is not None else None,
         }
         return admitted, info
 
-    def execute(self, trial: Trial, policy, proposal: GraspProposal, hooks=None) -> Outcome:
-        """One episode of ``trial`` on a freshly reset world; ``hooks`` observes the Refiner (replays record so)."""
+    def execute(self, trial: Trial, policy, proposal: GraspProposal, observer=None) -> Outcome:
+        """One episode of ``trial`` on a freshly reset world, reported to the plugins' observer hooks and to
+        ``observer`` (an object with ``@hookimpl`` methods, e.g. a replay recorder) when given."""
         from ..sim import EpisodeSpec
 
         scene = self.world.reset(EpisodeSpec(category=trial.category, seed=trial.seed, occlusion=trial.occlusion))
-        refiner = Refiner(self.world.arm, self.world.tactile, policy, self.world.camera,
-                          grip_force_n=scene.grip_force_n, judge=self.world.judge_hold, hooks=hooks)
-        return refiner.execute(proposal)
+        refiner = Refiner(self.world.arm, self.tactile, policy, self.world.camera,
+                          grip_force_n=scene.grip_force_n, judge=self.world.judge_hold, timing=self.timing,
+                          observers=self.observers)
+        with self.observers.attached(observer):
+            return refiner.execute(proposal)
 
     def run_trial(self, trial: Trial, controllers: list[str], recorded: dict | None = None,
-                  hooks=None) -> list[dict[str, Any]]:
+                  observer=None) -> list[dict[str, Any]]:
         """Run ``controllers`` on one trial; never raises (errors become rows with ``error: true``).
 
-        ``hooks`` (an observer of the Refiner, e.g. a replay recorder) is attached to every episode."""
+        ``observer`` (an extra observer plugin, e.g. a replay recorder) is attached to every episode."""
         t0 = time.perf_counter()
         try:
             proposal, info = self._proposal(trial, recorded)
@@ -119,7 +111,7 @@ class TrialWorker:
                      "reason": f"error in proposal: {exc!r}", "traceback": traceback.format_exc(limit=5)}
                     for c in controllers]
         bindings = bind(self.config, self.run_dir, trial.fold, trial.run_seed)
-        rows = [self._execute_row(trial, bindings[c], proposal, info, hooks) for c in controllers]
+        rows = [self._execute_row(trial, bindings[c], proposal, info, observer) for c in controllers]
         for r in rows:
             r["trial_wall_s"] = time.perf_counter() - t0
         return rows
@@ -132,7 +124,7 @@ class TrialWorker:
         return (GraspProposal(**proposal) if proposal else None), info
 
     def _execute_row(self, trial: Trial, binding, proposal: GraspProposal | None, info: dict,
-                     hooks=None) -> dict[str, Any]:
+                     observer=None) -> dict[str, Any]:
         row = {**base_row(trial, binding.label), **info, "admitted": proposal is not None}
         if binding.checkpoint:
             row["checkpoint"] = binding.checkpoint
@@ -143,7 +135,7 @@ class TrialWorker:
         t1 = time.perf_counter()
         try:
             with episode_deadline(self.config.episode_timeout_s):
-                out = self.execute(trial, self.policy(binding.policy, binding.checkpoint), proposal, hooks)
+                out = self.execute(trial, self.policy(binding.policy, binding.checkpoint), proposal, observer)
             row.update(stable_hold=out.stable_hold, reason=out.reason, phase=out.phase.value,
                        refinement_steps=out.refinement_steps, final_close_trigger=out.final_close_trigger,
                        post_close_ready=out.post_close_ready,

@@ -1,9 +1,9 @@
-"""Training the policies the heldout and ablation protocols evaluate, through ``grasptune train``.
+"""Training the policies the heldout and ablation protocols evaluate, with the recipe of ``grasptune train``.
 
-One demonstration store, collected once over all 20 classes (``grasptune collect``), serves every job;
-a held-out fold's job excludes its five classes from every stage (``--exclude-classes``), an ablation job
-trains one variant (``--ablation``), each under the same budget (``--preset``) and its replicate's seed.
-Stages run one ``grasptune train --stage k`` process at a time, and ``stages.json`` in the job folder
+One demonstration store, collected once over all 20 classes (:func:`grasptune_sdk.learn.recipe.collect_demos`),
+serves every job; a held-out fold's job excludes its five classes from every stage, an ablation job trains one
+variant, each under the same budget (``preset``) and its replicate's seed. Stages run one child process at a
+time (``python -m grasptune_sdk.learn.recipe --stage k``: the library, never the CLI), and ``stages.json`` in the job folder
 records each finished stage: a resumed run skips finished stages and never retrains a job whose
 ``policy.pt`` exists.
 """
@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
+from ..learn.recipe import StageJob, collect_demos, stage_args
 from .config import EvalConfig, TrainSpec
 from .plan import HELDOUT_FOLDS, job_name, train_dir
 
@@ -72,27 +73,22 @@ def _die_with_parent() -> None:
         pass
 
 
-def _cli(args: list[str]) -> None:
-    cmd = [sys.executable, "-m", "grasptune_cli", *args]
+def _stage_process(job: StageJob) -> None:
+    """Run one stage in a child process that dies with this one (no orphaned multi-hour training)."""
+    cmd = [sys.executable, "-m", "grasptune_sdk.learn.recipe", *stage_args(job)]
     env = dict(os.environ, OMP_NUM_THREADS=os.environ.get("OMP_NUM_THREADS", "1"))
     proc = subprocess.run(cmd, stdout=sys.stderr, stderr=sys.stderr, env=env, preexec_fn=_die_with_parent)
     if proc.returncode != 0:
         from ..errors import GraspTuneError
 
-        raise GraspTuneError(f"`grasptune {' '.join(args)}` failed with exit code {proc.returncode}")
-
-
-def res_text(tactile_shape: tuple[int, int]) -> str:
-    return f"{tactile_shape[0]}x{tactile_shape[1]}"
+        raise GraspTuneError(f"training stage {job.stage} ({' '.join(cmd[2:])}) failed with exit code {proc.returncode}")
 
 
 def ensure_demos(spec: TrainSpec, tactile_shape: tuple[int, int], workers: int) -> None:
     """Collect (or finish collecting) the shared store over all 20 classes; a no-op once complete."""
-    from ..collect import RECIPE_GENERATORS, RECIPE_PER_CLASS
+    from ..collect import RECIPE_GENERATORS
 
-    _cli(["collect", "--out", spec.data_dir, "--classes", "all", "--per-class", str(RECIPE_PER_CLASS[spec.preset]),
-          "--seed", str(spec.collect_seed), "--tactile-res", res_text(tactile_shape), "--workers", str(workers),
-          "--generators", ",".join(RECIPE_GENERATORS)])
+    collect_demos(Path(spec.data_dir), spec.preset, spec.collect_seed, workers, tuple(tactile_shape), RECIPE_GENERATORS)
 
 
 def train_job(job: TrainJob, spec: TrainSpec, tactile_shape: tuple[int, int], workers: int,
@@ -104,15 +100,9 @@ def train_job(job: TrainJob, spec: TrainSpec, tactile_shape: tuple[int, int], wo
         if stage in done:
             continue
         log(f"training {job.name} seed {job.seed}: stage {stage}")
-        args = ["train", "--stage", stage, "--data", spec.data_dir, "--out", str(job.out_dir), "--preset",
-                spec.preset, "--seed", str(job.seed), "--tactile-res", res_text(tactile_shape),
-                "--workers", str(workers)]
-        if job.exclude_classes:
-            args += ["--exclude-classes", ",".join(job.exclude_classes)]
-        if job.ablation:
-            args += ["--ablation", job.ablation]
         t0 = time.time()
-        _cli(args)
+        _stage_process(StageJob(stage, Path(spec.data_dir), job.out_dir, spec.preset, job.seed, job.ablation,
+                                tuple(job.exclude_classes), tuple(tactile_shape)))
         done[stage] = {"wall_s": time.time() - t0}
         tmp = job.out_dir / (STAGES_FILE + ".tmp")
         tmp.write_text(json.dumps(done, indent=2))

@@ -54,11 +54,6 @@ class GraspTunePolicy:
     refines: ClassVar[bool] = True
     requires: ClassVar[tuple[str, ...]] = ("torch",)
 
-    @classmethod
-    def from_eval_config(cls, config) -> "GraspTunePolicy":
-        """Built by ``grasptune eval``: its ``--checkpoint`` (or the shipped default)."""
-        return cls(getattr(config, "checkpoint", None))
-
     def __init__(self, checkpoint_path: str | os.PathLike[str] | None = None, *, num_threads: int | None = 1,
                  jit: bool = False, ddim_steps: int | None = None, seed: int = 0) -> None:
         path = Path(checkpoint_path) if checkpoint_path is not None else DEFAULT_CHECKPOINT

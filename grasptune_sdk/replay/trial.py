@@ -135,7 +135,7 @@ def replay_trial(run_dir: str | Path, key: str, out: str | Path, controller: str
     worker = worker or TrialWorker(run.config, str(Path(run_dir).resolve()))
     view = SceneView(worker.world, *scene_size) if video else None
     recorder = EpisodeRecorder(worker.world, every=every, render=video, view=view)
-    replayed = worker.run_trial(trial_of(row, run.config), [row["controller"]], recorded=row, hooks=recorder)[0]
+    replayed = worker.run_trial(trial_of(row, run.config), [row["controller"]], recorded=row, observer=recorder)[0]
     rec = recorder.recording
     full_key = run.key(row)
     title = f"{full_key}  {row['controller']}  recorded: {'held' if row.get('stable_hold') else 'failed'}"

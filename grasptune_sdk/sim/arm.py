@@ -54,9 +54,11 @@ class SimArm:
     """Simulated hand; TCP = midpoint of the pad centres at equal finger openings (:mod:`.hand`)."""
 
     name: ClassVar[str] = "mujoco"
+    resources: ClassVar[tuple[str, ...]] = ("world",)
     requires: ClassVar[tuple[str, ...]] = ("mujoco",)
     action_scale = SIM_ACTION_SCALE
     control_period_s = TIMESTEP_S * SUBSTEPS_PER_CONTROL
+    scripted_speed_m_s: ClassVar[float | None] = None  # the simulated mount follows any scripted motion
 
     def __init__(self, world: "SimWorld") -> None:
         self._world = world

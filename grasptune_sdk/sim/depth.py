@@ -181,6 +181,7 @@ class WristDepthCamera:
     """
 
     name: ClassVar[str] = "sim-depth"
+    resources: ClassVar[tuple[str, ...]] = ("world",)
     requires: ClassVar[tuple[str, ...]] = ("mujoco",)
 
     def __init__(self, world: "SimWorld") -> None:

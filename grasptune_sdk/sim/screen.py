@@ -12,18 +12,16 @@ never touched: the probe copies the scene and places the hand.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import mujoco
 import numpy as np
 
+from ..bank import ScreenResult
 from ..execution import ExecutionTiming
 from ..geometry import translation
 from ..types import BUILTIN_GRIPPER, GraspProposal, GripperSpec
 from .arm import mat_to_quat
 from .scene import SceneIds
 
-PREGRASP_BACKOFF_M = 0.05
 PENETRATION_TOL_M = 1e-4
 WORKSPACE_HALF_XY_M = 0.35
 WORKSPACE_Z_RANGE_M = (0.0, 0.60)
@@ -36,18 +34,10 @@ TABLE_BAND_M = 0.006  # points within this of the fitted table plane are the tab
 TABLE_PLANE_TOL_M = 0.002  # hand geometry may dip this far below z = 0 before it counts as hitting the table
 
 
-@dataclass(frozen=True)
-class ScreenResult:
-    """Whether a proposal is admitted to execution, and why not when it is not."""
-
-    admitted: bool
-    reason: str
-
-
-def _reachability(T: np.ndarray) -> str:
+def _reachability(T: np.ndarray, timing: ExecutionTiming) -> str:
     if T[2, 2] > MAX_APPROACH_UP_Z:
         return f"unreachable: approach points upward (z component {T[2, 2]:.2f} > {MAX_APPROACH_UP_Z})"
-    for name, pose in (("grasp", T), ("pre-grasp", T @ translation(0.0, 0.0, -PREGRASP_BACKOFF_M))):
+    for name, pose in (("grasp", T), ("pre-grasp", T @ translation(0.0, 0.0, -timing.pregrasp_back_m))):
         p = pose[:3, 3]
         if np.any(np.abs(p[:2]) > WORKSPACE_HALF_XY_M) or not (WORKSPACE_Z_RANGE_M[0] <= p[2] <= WORKSPACE_Z_RANGE_M[1]):
             return f"unreachable: {name} TCP at {np.round(p, 3).tolist()} m is outside the workspace"
@@ -130,37 +120,39 @@ def table_obstacles(cloud_m: np.ndarray) -> np.ndarray:
     return cloud_m[height > TABLE_BAND_M]
 
 
-def _admissible(proposal: GraspProposal, gripper: GripperSpec, opening_m: float | None) -> tuple[str, float]:
+def _admissible(proposal: GraspProposal, gripper: GripperSpec, opening_m: float | None,
+                timing: ExecutionTiming) -> tuple[str, float]:
     """Width and reachability; the opening the hand is checked at (the Refiner's approach opening)."""
     max_open = gripper.max_opening_m
     if proposal.width_m > max_open:
         return f"width {proposal.width_m:.3f} m exceeds the {max_open} m opening", 0.0
-    reason = _reachability(np.asarray(proposal.pose))
+    reason = _reachability(np.asarray(proposal.pose), timing)
     if reason:
         return reason, 0.0
     if opening_m is None:  # the opening the Refiner approaches with
-        opening_m = ExecutionTiming().approach_opening_m(proposal.width_m, max_open)
+        opening_m = timing.approach_opening_m(proposal.width_m, max_open)
     return "", float(np.clip(opening_m, proposal.width_m, max_open))
 
 
-def _poses(proposal: GraspProposal) -> tuple[tuple[str, np.ndarray], ...]:
+def _poses(proposal: GraspProposal, timing: ExecutionTiming) -> tuple[tuple[str, np.ndarray], ...]:
+    """The poses the hand passes: the Refiner's pre-grasp (``timing.pregrasp_back_m`` back along the approach) and the grasp."""
     T = np.asarray(proposal.pose)
-    return (("pre-grasp", T @ translation(0.0, 0.0, -PREGRASP_BACKOFF_M)), ("grasp", T))
+    return (("pre-grasp", T @ translation(0.0, 0.0, -timing.pregrasp_back_m)), ("grasp", T))
 
 
 def screen_proposal(model: mujoco.MjModel, probe: mujoco.MjData, live: mujoco.MjData, ids: SceneIds,
                     proposal: GraspProposal, opening_m: float | None = None,
-                    gripper: GripperSpec = BUILTIN_GRIPPER) -> ScreenResult:
+                    gripper: GripperSpec = BUILTIN_GRIPPER, timing: ExecutionTiming = ExecutionTiming()) -> ScreenResult:
     """Admit ``proposal`` if it fits the opening, is reachable and the open hand collides with nothing (truth).
 
     The hand is checked at the opening it will approach with (``opening_m``; default: the Refiner's,
     ``ExecutionTiming.approach_opening_m``): checking a wider hand than the one executed admits proposals
-    whose finger then lands on the object during the approach.
+    whose finger then lands on the object during the approach. ``timing`` is the Refiner's (pre-grasp back-off).
     """
-    reason, opening = _admissible(proposal, gripper, opening_m)
+    reason, opening = _admissible(proposal, gripper, opening_m, timing)
     if reason:
         return ScreenResult(False, reason)
-    for name, pose in _poses(proposal):
+    for name, pose in _poses(proposal, timing):
         reason = _collision(model, probe, live, ids, pose, opening)
         if reason:
             return ScreenResult(False, f"collision at the {name} pose: {reason}")
@@ -169,13 +161,13 @@ def screen_proposal(model: mujoco.MjModel, probe: mujoco.MjData, live: mujoco.Mj
 
 def screen_against_cloud(model: mujoco.MjModel, probe: mujoco.MjData, live: mujoco.MjData, ids: SceneIds,
                          proposal: GraspProposal, obstacles: np.ndarray, gripper: GripperSpec,
-                         opening_m: float | None = None) -> ScreenResult:
+                         opening_m: float | None = None, timing: ExecutionTiming = ExecutionTiming()) -> ScreenResult:
     """Admit ``proposal`` by what a camera saw: ``obstacles`` (N, 3) base-frame points of the proposal view
     that are not the table (:func:`table_obstacles`)."""
-    reason, opening = _admissible(proposal, gripper, opening_m)
+    reason, opening = _admissible(proposal, gripper, opening_m, timing)
     if reason:
         return ScreenResult(False, reason)
-    for name, pose in _poses(proposal):
+    for name, pose in _poses(proposal, timing):
         reason = _cloud_collision(model, probe, live, ids, pose, opening, obstacles)
         if reason:
             return ScreenResult(False, f"collision at the {name} pose: {reason}")

@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, ClassVar
 import mujoco
 import numpy as np
 
+from ..contact import AREA_THRESHOLD_M
 from ..errors import InvalidInputError
 from ..types import TactileFrame
 from .sensor_models import TactileCorruption
@@ -85,6 +86,8 @@ class SimTactile:
 
     name: ClassVar[str] = "sim-indentation"
     requires: ClassVar[tuple[str, ...]] = ("mujoco",)
+    resources: ClassVar[tuple[str, ...]] = ("world",)
+    area_threshold_m: ClassVar[float] = AREA_THRESHOLD_M  # the paper's 0.1 mm contact criterion
 
     def __init__(self, world: "SimWorld") -> None:
         self._world = world
@@ -92,6 +95,9 @@ class SimTactile:
         self._corruption: TactileCorruption | None = None
         self._rng = np.random.default_rng(0)
         self._queue: list[TactileFrame] = []
+        world.attach_sensor(self)  # the world's reset starts this backend's episodes
+        if world._scene is not None:  # built mid-episode: draw this episode's imperfections now
+            self.begin_episode(world._scene.seed)
 
     @property
     def grid_shape(self) -> tuple[int, int]:

@@ -11,11 +11,13 @@ import os
 from collections import OrderedDict
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 import mujoco
 import numpy as np
 
 from ..errors import InvalidInputError, NoGraspError
+from ..execution import ExecutionTiming
 from ..geometry import apply_residual
 from ..types import GraspProposal
 from .arm import MAX_GRIP_FORCE_N, SimArm, mat_to_quat
@@ -102,10 +104,23 @@ class SimWorld:
         self._scene: SceneInfo | None = None
         self._rest_com_z = 0.0
         self.mount_pose_base = PARK_POSE_BASE.copy()
+        self._sensors: list = []  # simulated tactile backends built on this world (begin_episode at each reset)
+        self._tactile: SimTactile | None = None
         self.arm = SimArm(self)
-        self.tactile = SimTactile(self)
         self.camera = WristDepthCamera(self)
         self._closed = False
+
+    @property
+    def tactile(self) -> SimTactile:
+        """The world's own ``sim-indentation`` backend (built on first use; ``--tactile`` builds others)."""
+        if self._tactile is None:
+            self._tactile = SimTactile(self)
+        return self._tactile
+
+    def attach_sensor(self, sensor) -> None:
+        """Called by a simulated tactile backend built on this world: ``reset`` then starts its episodes too."""
+        if sensor not in self._sensors:
+            self._sensors.append(sensor)
 
     # -- model plumbing used by the backends ------------------------------------------------------------
     @property
@@ -220,7 +235,8 @@ class SimWorld:
             self._settled.store(key, m, d)
         mujoco.mj_forward(m, d)
         self._rest_com_z = float(d.xipos[ids.object_body][2])
-        self.tactile.begin_episode(spec.seed)
+        for sensor in self._sensors:
+            sensor.begin_episode(spec.seed)
         self.camera.begin_episode(spec.seed)
 
         placement, achieved = parked(), 0.0
@@ -380,23 +396,30 @@ class SimWorld:
             return fallback
         return (pts.min(axis=0) + pts.max(axis=0)) / 2.0
 
-    def screen(self, proposal: GraspProposal, opening_m: float | None = None) -> ScreenResult:
+    def screen(self, proposal: GraspProposal, opening_m: float | None = None,
+               timing: ExecutionTiming = ExecutionTiming()) -> ScreenResult:
         """Admission check: width, reachability, and collision of the open hand at pre-grasp and grasp.
 
         A realistic world checks the hand against what proposal view 0 observed plus the known table plane;
-        the ideal world against the true geometry (:meth:`screen_truth`).
+        the ideal world against the true geometry (:meth:`screen_truth`). ``timing`` is the executing
+        Refiner's: its pre-grasp back-off and approach opening are the poses checked.
         """
         if not self.config.screen_observed:
-            return self.screen_truth(proposal, opening_m)
+            return self.screen_truth(proposal, opening_m, timing)
         entry = self._require()
         return screen_against_cloud(entry.model, entry.probe, entry.data, entry.ids, proposal,
-                                    self.observed_obstacles(), self.gripper.spec, opening_m)
+                                    self.observed_obstacles(), self.gripper.spec, opening_m, timing)
 
-    def screen_truth(self, proposal: GraspProposal, opening_m: float | None = None) -> ScreenResult:
+    def screener(self, timing: ExecutionTiming) -> Callable[[GraspProposal], ScreenResult]:
+        """:meth:`screen` with the executing Refiner's ``timing``, as the proposal bank's ``screen``."""
+        return lambda p: self.screen(p, timing=timing)
+
+    def screen_truth(self, proposal: GraspProposal, opening_m: float | None = None,
+                     timing: ExecutionTiming = ExecutionTiming()) -> ScreenResult:
         """The screen with sim truth: the hand against the true object and table (MuJoCo collision)."""
         entry = self._require()
         return screen_proposal(entry.model, entry.probe, entry.data, entry.ids, proposal, opening_m,
-                               self.gripper.spec)
+                               self.gripper.spec, timing)
 
     # -- truth ------------------------------------------------------------------------------------------
     def privileged(self) -> PrivilegedState:

@@ -2,7 +2,7 @@
 
 Components: arm ``ur5e-rtde``, grippers ``robotiq`` and ``jodell``, tactile ``xense``, camera
 ``realsense``; vendor SDKs are imported only when a component is built. Commands:
-``grasptune xense calibrate`` and ``grasptune hw check``.
+``grasptune run`` (one refined grasp on the real cell), ``grasptune xense calibrate`` and ``grasptune hw check``.
 """
 
 from grasptune_sdk import hookimpl
@@ -26,7 +26,9 @@ def grasptune_register(registry):
 @hookimpl
 def grasptune_add_commands(app):
     from .hw_check import add_hw_commands
+    from .hw_run import run
     from .tactile.xense_calibrate import add_xense_commands
 
+    app.command("run")(run)
     add_xense_commands(app)
     add_hw_commands(app)

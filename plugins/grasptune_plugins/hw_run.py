@@ -27,6 +27,7 @@ from typing import Any, Optional
 import typer
 
 from grasptune_sdk.errors import GraspTuneError, InvalidInputError
+from grasptune_sdk.observers import Observers
 from grasptune_sdk.trial_log import TrialLog, TrialRecord, new_trial_id
 from grasptune_sdk.types import GraspProposal
 
@@ -91,14 +92,16 @@ def observe_dry_run(registry, plan: RunPlan) -> dict[str, Any]:
         arm = DryRunArm(cell.arm)
         log = TickLog(plan.ticks_log)
         observer = RunObserver(log, tap, dry_run=True, context={"controller": plan.controller, "devices": cell.devices})
-        refiner = Refiner(arm, cell.tactile, tap, cell.camera, grip_force_n=plan.grip_force_n, hooks=observer)
+        observers = Observers(registry.plugin_manager)
+        refiner = Refiner(arm, cell.tactile, tap, cell.camera, grip_force_n=plan.grip_force_n, observers=observers)
         try:
-            refiner.begin(proposal)
-            while not refiner.done and len(observer.records) < plan.dry_ticks:
-                refiner.step()
-            observer.flush()
-            # the Refiner calls stop() only when it aborts; then finish() returns at once with the reason
-            aborted = refiner.finish().reason if "stop" in arm.blocked else None
+            with observers.attached(observer):
+                refiner.begin(proposal)
+                while not refiner.done and len(observer.records) < plan.dry_ticks:
+                    refiner.step()
+                observer.flush()
+                # the Refiner calls stop() only when it aborts; then finish() returns at once with the reason
+                aborted = refiner.finish().reason if "stop" in arm.blocked else None
         finally:
             observer.flush()
             log.close()
@@ -150,10 +153,12 @@ def real_run(registry, plan: RunPlan) -> TrialRecord:
         log = TickLog(plan.ticks_log)
         observer = RunObserver(log, tap, context={"controller": plan.controller, "devices": cell.devices,
                                                   "trial_id": plan.trial_id, "category": plan.category})
-        refiner = Refiner(cell.arm, cell.tactile, tap, cell.camera, grip_force_n=plan.grip_force_n, hooks=observer)
+        observers = Observers(registry.plugin_manager)
+        refiner = Refiner(cell.arm, cell.tactile, tap, cell.camera, grip_force_n=plan.grip_force_n, observers=observers)
         started = time.time()
         try:
-            outcome = refiner.execute(picked.proposal)
+            with observers.attached(observer):
+                outcome = refiner.execute(picked.proposal)
         finally:
             observer.flush()
             log.close()

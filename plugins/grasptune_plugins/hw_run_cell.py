@@ -1,20 +1,19 @@
 """The real cell of ``grasptune run``, built generically from the plugin registry, and the proposal it executes.
 
-Every component is ``registry.create(kind, name, **options)``. Options come from two places: the common
-flags (``--robot-ip``, ``--left``, ``--hand-eye``, ...), each offered under a parameter name and passed only
-to a class whose constructor takes that name, and ``--<kind>-opt KEY=VALUE`` (repeatable), always passed.
-VALUE is read as JSON when it parses (``3``, ``true``, ``[1, 2]``, ``{"flip_rows": true}``) and as text
-otherwise; a text value for a parameter whose default is a number becomes that number, and a JSON object
-for a parameter whose default is a dataclass replaces those fields of the default (e.g. a Xense
-``SensorMount`` or the UR ``ServoLimits``). An unknown key or a missing required parameter is an
-:class:`~grasptune_sdk.errors.InvalidInputError` naming the option to pass.
+Every component is ``registry.make(kind, name, options, **resources)``, the SDK's one factory. Options come
+from two places: the common flags (``--robot-ip``, ``--left``, ``--hand-eye``, ...), each offered under an
+option name and passed only to a component whose options dataclass has that field, and
+``--<kind>-opt KEY=VALUE`` (repeatable), always passed. VALUE is read as JSON when it parses (``3``, ``true``,
+``[1, 2]``, ``{"flip_rows": true}``) and as text otherwise; :mod:`grasptune_sdk.component_options` turns a text
+value for a numeric option into that number and a JSON object for a dataclass-valued option into a copy of
+its default with those fields replaced (e.g. a Xense ``SensorMount`` or the UR ``ServoLimits``). An unknown
+key or a missing required option is an :class:`~grasptune_sdk.errors.InvalidInputError` naming the option.
 """
 
 from __future__ import annotations
 
 import contextlib
 import dataclasses
-import inspect
 import json
 import sys
 from dataclasses import dataclass, field
@@ -23,8 +22,9 @@ from typing import Any, Iterator
 
 import numpy as np
 
+from grasptune_sdk.bank import rank_by_score, select, width_screen
 from grasptune_sdk.errors import GraspTuneError, InvalidInputError
-from grasptune_sdk.types import GraspProposal
+from grasptune_sdk.types import GraspProposal, GripperSpec
 
 NONE = "none"  # --gripper none / --camera none: the cell has no such device
 DEVICE_KINDS = ("arm", "gripper", "tactile", "camera")
@@ -64,56 +64,36 @@ def parse_options(flag: str, items: list[str] | None) -> dict[str, Any]:
     return out
 
 
-def _parameters(cls: type) -> tuple[dict[str, inspect.Parameter], bool]:
-    """Named constructor parameters, and whether it also takes ``**kwargs``."""
-    if cls.__init__ is object.__init__:  # no constructor of its own: it takes nothing
-        return {}, False
-    params = dict(inspect.signature(cls.__init__).parameters)
-    params.pop("self", None)
-    var_kw = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values())
-    return {k: p for k, p in params.items() if p.kind not in (p.VAR_KEYWORD, p.VAR_POSITIONAL)}, var_kw
-
-
-def accepts(cls: type, name: str) -> bool:
-    return name in _parameters(cls)[0]
-
-
-def _coerce(where: str, key: str, value: Any, param: inspect.Parameter | None) -> Any:
-    default = None if param is None or param.default is inspect.Parameter.empty else param.default
-    if isinstance(value, str) and isinstance(default, (int, float)) and not isinstance(default, bool):
-        try:
-            return type(default)(value)
-        except ValueError:
-            raise InvalidInputError(f"{where} {key}", value, f"a {type(default).__name__}") from None
-    if isinstance(value, dict) and dataclasses.is_dataclass(default) and not isinstance(default, type):
-        try:
-            return dataclasses.replace(default, **value)
-        except TypeError as exc:
-            names = ", ".join(f.name for f in dataclasses.fields(default))
-            raise InvalidInputError(f"{where} {key}", value, f"an object with fields of {names}", str(exc)) from None
-    return value
-
-
-def build_component(registry, kind: str, name: str, offered: dict[str, Any], explicit: dict[str, Any],
-                    forced: dict[str, Any] | None = None) -> Any:
-    """``registry.create(kind, name, ...)`` with the offered options it takes, every explicit one, and the
-    ``forced`` ones it takes (these override explicit options: a dry run's ``activate=False``)."""
-    cls = registry.get(kind, name)
-    params, var_kw = _parameters(cls)
+def component_options(registry, kind: str, name: str, offered: dict[str, Any], explicit: dict[str, Any],
+                      forced: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The options ``registry.make(kind, name, ...)`` gets: the offered common-flag values its options dataclass
+    has a field for, every explicit ``--<kind>-opt`` (an unknown one is refused by ``make``, naming it), and the
+    ``forced`` ones it has (these override explicit options: a dry run's ``activate=False``)."""
+    options_cls = registry.options(kind, name)
+    fields = {f.name: f for f in dataclasses.fields(options_cls)}
+    opts = {k: v for k, v in offered.items() if v is not None and k in fields}
+    opts.update(explicit)
+    opts.update({k: v for k, v in (forced or {}).items() if k in fields})
     flag = OPT_FLAG.get(kind, f"--{kind}-opt")
-    unknown = [k for k in explicit if k not in params and not var_kw]
-    if unknown:
-        raise InvalidInputError(flag, unknown[0], f"parameters of {kind} {name!r}: {', '.join(params) or 'none'}")
-    kwargs = {k: v for k, v in offered.items() if v is not None and k in params}
-    kwargs.update(explicit)
-    kwargs.update({k: v for k, v in (forced or {}).items() if k in params})
-    kwargs = {k: _coerce(flag, k, v, params.get(k)) for k, v in kwargs.items()}
-    for p in params.values():
-        if p.default is inspect.Parameter.empty and p.name not in kwargs:
-            how = " or ".join(x for x in (FLAG_FOR.get(p.name), f"{flag} {p.name}=VALUE") if x)
-            raise InvalidInputError(f"{kind} {name}", "nothing",
-                                    f"a value for its required parameter {p.name!r} ({how})")
-    return registry.create(kind, name, **kwargs)
+    for f in fields.values():
+        required = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+        if required and f.name not in opts:
+            how = " or ".join(x for x in (FLAG_FOR.get(f.name), f"{flag} {f.name}=VALUE") if x)
+            raise InvalidInputError(f"{kind} {name}", "nothing", f"a value for its required parameter {f.name!r} ({how})")
+    return opts
+
+
+def build(registry, kind: str, name: str, offered: dict[str, Any], explicit: dict[str, Any],
+          forced: dict[str, Any] | None = None, **resources: Any) -> Any:
+    """``registry.make`` with :func:`component_options` (the one factory; nothing else builds a component)."""
+    return registry.make(kind, name, component_options(registry, kind, name, offered, explicit, forced), **resources)
+
+
+def takes(registry, kind: str, name: str, option_or_resource: str) -> bool:
+    """Whether ``kind`` ``name`` has this option field or resource."""
+    cls = registry.get(kind, name)
+    return option_or_resource in getattr(cls, "resources", ()) or \
+        option_or_resource in {f.name for f in dataclasses.fields(registry.options(kind, name))}
 
 
 @dataclass
@@ -136,9 +116,9 @@ class CellChoice:
     offered: dict[str, dict[str, Any]]
     explicit: dict[str, dict[str, Any]]
 
-    def build(self, registry, kind: str, forced: dict[str, Any] | None = None, **more: Any) -> Any:
-        return build_component(registry, kind, self.names[kind], {**self.offered.get(kind, {}), **more},
-                               self.explicit.get(kind, {}), forced)
+    def build(self, registry, kind: str, forced: dict[str, Any] | None = None, **resources: Any) -> Any:
+        return build(registry, kind, self.names[kind], self.offered.get(kind, {}), self.explicit.get(kind, {}),
+                     forced, **resources)
 
 
 @contextlib.contextmanager
@@ -147,11 +127,10 @@ def open_cell(registry, choice: CellChoice, *, dry_run: bool) -> Iterator[Cell]:
     with contextlib.ExitStack() as stack:
         gripper = None
         if choice.names["gripper"] != NONE:
-            if not accepts(registry.get("arm", choice.names["arm"]), "gripper"):
+            if not takes(registry, "arm", choice.names["arm"], "gripper"):
                 raise InvalidInputError("gripper", choice.names["gripper"], f"none (arm {choice.names['arm']!r} takes "
                                         "no gripper)")
-            grip_cls = registry.get("gripper", choice.names["gripper"])
-            if dry_run and not accepts(grip_cls, "activate"):
+            if dry_run and not takes(registry, "gripper", choice.names["gripper"], "activate"):
                 print(f"warning: gripper {choice.names['gripper']!r} has no 'activate' option; connecting to it might "
                       "move its fingers", file=sys.stderr)
             # activating a gripper cycles its fingers: a dry run never does, whatever --gripper-opt says
@@ -201,24 +180,24 @@ def camera_pose_base(cell: Cell) -> np.ndarray | None:
     return cell.camera.camera_pose_base(cell.arm.state().tcp_pose_base)
 
 
-def pick(proposals: list[GraspProposal], generator: str, max_opening_m: float, source_file: str) -> ProposalPick:
-    """Admitted = fits the gripper's opening; the best admitted by the generator's own score is executed."""
-    admitted = [p for p in proposals if p.width_m <= max_opening_m]
-    best = max(admitted, key=lambda p: p.score) if admitted else None
-    return ProposalPick(best, generator, len(proposals), len(admitted), source_file)
+def pick(proposals: list[GraspProposal], generator: str, gripper: GripperSpec, source_file: str) -> ProposalPick:
+    """The proposal bank with the real cell's screen (the width fits ``gripper``'s opening), the saved output
+    ranked by the generator's own score first: the best admitted one is executed."""
+    picked = select(rank_by_score(proposals), width_screen(gripper))
+    return ProposalPick(picked.best, generator, picked.n, picked.n_admitted, source_file)
 
 
 def load_proposal(registry, cell: Cell, *, proposal_file: Path | None, generator: str, input_file: Path | None,
                   generator_opts: dict[str, Any]) -> ProposalPick:
     """From ``--proposal FILE``, or the generator's saved output ``--input FILE`` through its adapter."""
-    max_open = cell.arm.gripper_spec.max_opening_m
+    spec = cell.arm.gripper_spec
     if proposal_file is not None:
         p = read_proposal_json(proposal_file)
-        return pick([p], generator or p.source, max_open, str(proposal_file))
+        return pick([p], generator or p.source, spec, str(proposal_file))
     if not Path(input_file).exists():
         raise InvalidInputError("input", str(input_file), f"an existing output file of generator {generator!r}")
-    adapter = build_component(registry, "proposal", generator, {"gripper": cell.arm.gripper_spec}, generator_opts)
+    adapter = build(registry, "proposal", generator, {"gripper": cell.arm.gripper_spec}, generator_opts)
     pose = camera_pose_base(cell)
     if pose is None:
         print("warning: no camera, so no hand-eye pose: the generator output is taken as base frame", file=sys.stderr)
-    return pick(list(adapter.from_file(str(input_file), camera_pose=pose)), generator, max_open, str(input_file))
+    return pick(list(adapter.from_file(str(input_file), camera_pose=pose)), generator, spec, str(input_file))

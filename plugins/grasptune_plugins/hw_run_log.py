@@ -7,7 +7,8 @@ the increment the envelope sent ``(dx_m, dy_m, dz_m, dyaw_rad)`` in the proposal
 reasons, the commanded residual, the measured finger opening and the latency split in seconds
 (:attr:`~grasptune_sdk.types.StepRecord.latency_s`).
 
-The log is fed by the Refiner's own observer hooks (``Refiner(..., hooks=RunObserver(...))``); the
+The log is fed by the observer hooks (:class:`RunObserver` is registered with the episode's plugin manager, beside
+any entry-point observers); the
 Refiner adds ``sync_s`` to a tick's latency after announcing it, so each tick is written when the next one
 (or the episode end) arrives. :class:`PolicyTap` keeps the observation the policy acted on, which holds
 the peaks and the closure decision that a StepRecord does not carry.
@@ -22,6 +23,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from grasptune_sdk import hookimpl
 from grasptune_sdk.protocols import PolicyOutput
 from grasptune_sdk.trial_log import to_jsonable
 
@@ -86,7 +88,7 @@ def closure_summary(obs: Any) -> dict[str, Any] | None:
 
 
 class RunObserver:
-    """The Refiner's ``hooks=`` object for one episode: writes the tick log. Never commands the arm."""
+    """An observer plugin for one episode: writes the tick log. Never commands the arm."""
 
     def __init__(self, log: TickLog, tap: PolicyTap, *, dry_run: bool = False, context: dict | None = None) -> None:
         self.log, self.tap, self.dry_run = log, tap, dry_run
@@ -94,14 +96,17 @@ class RunObserver:
         self.records: list = []  # every StepRecord of the episode, in order
         self._pending: tuple[Any, Any] | None = None
 
+    @hookimpl
     def grasptune_episode_start(self, proposal: Any, run: Any) -> None:
         self.log.write("episode_start", dry_run=self.dry_run, proposal=proposal.to_json(), **self.context)
 
+    @hookimpl
     def grasptune_step(self, record: Any) -> None:
         self.flush()
         self.records.append(record)
         self._pending = (record, self.tap.last_obs)
 
+    @hookimpl
     def grasptune_episode_end(self, outcome: Any) -> None:
         self.flush()
         self.log.write("episode_end", stable_hold_judge=outcome.stable_hold, phase=outcome.phase.value,

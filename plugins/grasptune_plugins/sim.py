@@ -1,12 +1,15 @@
 """Built-in simulation components: arm ``mujoco``, tactile ``sim-indentation``, camera ``sim-depth``, proposal ``oracle``.
 
 All four are views of one :class:`grasptune_sdk.sim.SimWorld`. Arm, tactile and camera take it as their
-``world`` argument; the oracle, like every generator the eval runner drives, receives it per call::
+``world`` resource; the oracle, like every generator the eval runner drives, receives it per call::
 
     world = SimWorld()
-    arm = registry.create("arm", "mujoco", world=world)        # the same object as world.arm would drive
-    oracle = registry.create("proposal", "oracle", noise_mm=5.0)
+    arm = registry.make("arm", "mujoco", world=world)          # drives the same hand as world.arm
+    oracle = registry.make("proposal", "oracle", {"noise_mm": 5.0})
     [proposal] = oracle.propose_sim(world, world.reset(EpisodeSpec("apple", seed=1)), rng)
+
+The second simulated tactile backend, ``sim-noisy`` (:mod:`grasptune_sdk.sim.noisy_tactile`), adds white
+sensor noise and a dead-taxel mask to the same maps: ``grasptune eval --tactile sim-noisy``.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ class OracleProposals:
 
     name: ClassVar[str] = "oracle"
     requires: ClassVar[tuple[str, ...]] = ("mujoco", "trimesh")
+    resources: ClassVar[tuple[str, ...]] = ("world",)  # only for from_scene; propose_sim gets the world per call
 
     def __init__(self, world=None, noise_mm: float = 0.0, noise_deg: float = 0.0, seed: int | None = None,
                  error: str | None = None) -> None:
@@ -42,11 +46,6 @@ class OracleProposals:
         if name not in ORACLE_ERRORS:
             raise InvalidInputError("oracle_error", name, " | ".join(ORACLE_ERRORS))
         return ORACLE_ERRORS[name]
-
-    @classmethod
-    def from_eval_config(cls, config) -> "OracleProposals":
-        """Built by the eval runner with the run's oracle noise and error model."""
-        return cls(noise_mm=config.noise_mm, noise_deg=config.noise_deg, error=config.oracle_error)
 
     def propose_sim(self, world, scene, rng: np.random.Generator) -> list:
         """The benchmark hook: one proposal for ``world``'s current episode, perturbed with ``rng``; none when no
@@ -71,9 +70,11 @@ def grasptune_register(registry):
     # imported when the registry is built, not when the plugin module loads (mujoco takes ~0.2 s to import)
     from grasptune_sdk.sim.arm import SimArm
     from grasptune_sdk.sim.depth import WristDepthCamera
+    from grasptune_sdk.sim.noisy_tactile import NoisySimTactile
     from grasptune_sdk.sim.tactile import SimTactile
 
     registry.add("arm", SimArm)
     registry.add("tactile", SimTactile)
+    registry.add("tactile", NoisySimTactile)
     registry.add("camera", WristDepthCamera)
     registry.add("proposal", OracleProposals)

@@ -57,21 +57,29 @@ def test_stepwise_equals_execute(world):
     np.testing.assert_allclose(a.final_residual, b.final_residual)
 
 
-def test_hooks_observe_every_step(world):
+def test_observer_plugins_see_every_step(world):
+    from grasptune_sdk import hookimpl
+    from grasptune_sdk.observers import Observers
+    from grasptune_sdk.plugins import get_plugin_manager
+
     seen = {"start": 0, "step": 0, "end": 0}
 
     class Hooks:
+        @hookimpl
         def grasptune_episode_start(self, proposal, run):
             seen["start"] += 1
 
+        @hookimpl
         def grasptune_step(self, record):
             seen["step"] += 1
 
+        @hookimpl
         def grasptune_episode_end(self, outcome):
             seen["end"] += 1
 
+    observers = Observers(get_plugin_manager(extra_plugins=[Hooks()]))
     out = Refiner(world.arm, world.tactile, ScriptedController(), world.camera, judge=world.judge_hold,
-                  hooks=Hooks()).execute(_proposal(world, 4.0))
+                  observers=observers).execute(_proposal(world, 4.0))
     assert seen == {"start": 1, "step": out.refinement_steps, "end": 1}
 
 
@@ -98,6 +106,7 @@ class NanTactile:
     def __init__(self, inner, after=2):
         self.inner, self.after, self.n = inner, after, 0
         self.grid_shape = inner.grid_shape
+        self.area_threshold_m = inner.area_threshold_m
 
     def read(self):
         f = self.inner.read()

@@ -152,7 +152,7 @@ def test_dry_run_converts_a_generator_output_with_the_hand_eye_pose(cell):
     doc = json.loads(result.stdout)
     tcp = pose_from_ur(cell["ur"].get_state("actual_TCP_pose"))
     T_base_cam = HandEye.load(cell["dir"] / "T.npy").camera_pose_base(tcp)
-    converted = hardware_registry().create("proposal", "graspnet", gripper=spec).from_file(
+    converted = hardware_registry().make("proposal", "graspnet", {"gripper": spec}).from_file(
         str(cell["dir"] / "gg.npy"), camera_pose=T_base_cam)
     fits = [p for p in converted if p.width_m <= spec.max_opening_m]
     best = max(fits, key=lambda p: p.score)

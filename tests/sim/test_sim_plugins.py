@@ -14,13 +14,13 @@ def test_sim_components_are_registered_and_build_on_a_world(small_world):
                        ("proposal", "oracle")):
         assert name in registry.names(kind)
     small_world.reset(EpisodeSpec("peach", seed=0))
-    arm = registry.create("arm", "mujoco", world=small_world)
+    arm = registry.make("arm", "mujoco", world=small_world)
     assert arm.state().finger_width_m == pytest.approx(small_world.arm.state().finger_width_m)
-    tactile = registry.create("tactile", "sim-indentation", world=small_world)
+    tactile = registry.make("tactile", "sim-indentation", world=small_world)
     assert tactile.read().left_m.shape == (100, 175)
-    camera = registry.create("camera", "sim-depth", world=small_world)
+    camera = registry.make("camera", "sim-depth", world=small_world)
     assert camera.local_depth().shape == (64, 64)
-    oracle = registry.create("proposal", "oracle", world=small_world, noise_mm=2.0, seed=1)
+    oracle = registry.make("proposal", "oracle", {"noise_mm": 2.0, "seed": 1}, world=small_world)
     [proposal] = oracle.from_scene()
     assert proposal.source == "oracle"
     with pytest.raises(InvalidInputError):
@@ -28,11 +28,14 @@ def test_sim_components_are_registered_and_build_on_a_world(small_world):
 
 
 def test_oracle_builds_the_way_the_eval_runner_builds_it(small_world):
-    class Config:
-        noise_mm, noise_deg, oracle_error = 4.0, 3.0, None
+    from grasptune_sdk.bench.components import generator_options
+    from grasptune_sdk.bench.config import EvalConfig
 
-    cls = build_registry().get("proposal", "oracle")
-    source = cls.from_eval_config(Config())
+    registry = build_registry()
+    config = EvalConfig(classes=("lemon",), noise_mm=4.0, noise_deg=3.0)
+    assert generator_options(registry, config, "oracle") == {"noise_mm": 4.0, "noise_deg": 3.0}
+    cls = registry.get("proposal", "oracle")
+    source = registry.make("proposal", "oracle", generator_options(registry, config, "oracle"))
     scene = small_world.reset(EpisodeSpec("lemon", seed=3))
     a = source.propose_sim(small_world, scene, np.random.default_rng(7))
     b = source.propose_sim(small_world, scene, np.random.default_rng(7))

@@ -1,7 +1,14 @@
-"""Registers one proposal source and one policy with GraspTune's ``grasptune_register`` hook."""
+"""A complete third-party plugin: one proposal source, one policy (``grasptune_register``) and an observer.
+
+The observer implements the episode hooks as plain module functions and, when ``$GRASPTUNE_EXAMPLE_LOG``
+names a file, appends one JSON line per event to it: ``start``, one ``tick`` per control period, one ``step``
+per refinement tick, ``end``. It only reads what it is handed, as every observer must.
+"""
 
 from __future__ import annotations
 
+import json
+import os
 from typing import ClassVar
 
 import numpy as np
@@ -9,6 +16,9 @@ import numpy as np
 from grasptune_sdk import GraspProposal, hookimpl
 from grasptune_sdk.geometry import translation
 from grasptune_sdk.protocols import PolicyOutput
+
+
+LOG_ENV = "GRASPTUNE_EXAMPLE_LOG"
 
 
 class JitteredOracle:
@@ -21,7 +31,9 @@ class JitteredOracle:
         return [GraspProposal(p.pose @ translation(0.0, 0.005, 0.0), p.width_m, p.score, self.name)]
 
     def from_file(self, path, camera_pose=None):
-        raise NotImplementedError("jittered-oracle only runs in simulation")
+        from grasptune_sdk.errors import InvalidInputError
+
+        raise InvalidInputError("proposal file", path, "none: jittered-oracle only runs in simulation (propose_sim)")
 
 
 class CentringPolicy:
@@ -47,3 +59,30 @@ class CentringPolicy:
 def grasptune_register(registry) -> None:
     registry.add("proposal", JitteredOracle)
     registry.add("policy", CentringPolicy)
+
+
+def _log(event: str, **fields) -> None:
+    path = os.environ.get(LOG_ENV)
+    if path:
+        with open(path, "a", encoding="utf-8") as fh:
+            fh.write(json.dumps({"event": event, **fields}) + "\n")
+
+
+@hookimpl
+def grasptune_episode_start(proposal, run) -> None:
+    _log("start", policy=run.policy, tactile=run.tactile, width_m=proposal.width_m)
+
+
+@hookimpl
+def grasptune_tick(tick) -> None:
+    _log("tick", tick=tick.tick, phase=tick.phase.value)
+
+
+@hookimpl
+def grasptune_step(record) -> None:
+    _log("step", step=record.step)
+
+
+@hookimpl
+def grasptune_episode_end(outcome) -> None:
+    _log("end", stable_hold=outcome.stable_hold, refinement_steps=outcome.refinement_steps)

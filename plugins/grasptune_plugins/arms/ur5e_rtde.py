@@ -51,6 +51,7 @@ class UR5eRTDEArm:
     """
 
     name: ClassVar[str] = "ur5e-rtde"
+    resources: ClassVar[tuple[str, ...]] = ("gripper",)  # a connected gripper object, when the cell has one
     requires: ClassVar[tuple[str, ...]] = ("rtde_control", "rtde_receive")
     action_scale: ActionScale = UR5E_ACTION_SCALE
     control_period_s: float = 0.1

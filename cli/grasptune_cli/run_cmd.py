@@ -1,1 +1,0 @@
-from grasptune_plugins.hw_run import run  # noqa: F401
