@@ -1,7 +1,11 @@
-"""The third-party plugin example registers and runs through the same hooks as the built-ins."""
+"""The third-party plugin example registers and runs through the same hooks as the built-ins, and its own
+tests (the shipped conformance checkers) pass."""
 
 import importlib.util
+import os
 import pathlib
+import subprocess
+import sys
 
 import numpy as np
 
@@ -27,3 +31,13 @@ def test_example_plugin_registers_and_acts():
 
     out = policy.act(_observation(300, 0))
     assert np.allclose(out.action, [0, -0.3, 0, 0])
+
+
+def test_the_examples_own_conformance_tests_pass():
+    root = EXAMPLE.parents[1]
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")]),
+               OMP_NUM_THREADS="1")
+    res = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(root / "tests")],
+                         capture_output=True, text=True, env=env, cwd=root, timeout=300)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "3 passed" in res.stdout

@@ -1,4 +1,8 @@
-"""Loopback test doubles that speak the real device protocols, shipped so plugins can be tested offline.
+"""Shipped for plugin authors: conformance checkers, and loopback test doubles of the real devices.
+
+* :mod:`.conformance` -- :func:`check_proposal_adapter`, :func:`check_tactile_backend`,
+  :func:`check_arm_backend`, :func:`check_policy` (raise :class:`ConformanceError` naming the broken rule).
+* :mod:`.entry_points` -- make a plugin discoverable through a ``*.dist-info`` entry point without pip.
 
 * :mod:`.rtde_server` -- :class:`~.rtde_server.FakeURController`, a UR controller (RTDE 30004, dashboard
   29999, script 30003) in a child process, for the real ur_rtde client; built from :mod:`.rtde_wire`,
@@ -10,3 +14,11 @@
 
 Everything binds to loopback only, and every server is bounded in time.
 """
+
+from .conformance import (  # noqa: E402
+    ConformanceError, check_arm_backend, check_policy, check_proposal_adapter, check_tactile_backend,
+    sample_observation, sample_proposal,
+)
+
+__all__ = ["ConformanceError", "check_arm_backend", "check_policy", "check_proposal_adapter",
+           "check_tactile_backend", "sample_observation", "sample_proposal"]

@@ -71,10 +71,13 @@ def component_options(registry, kind: str, name: str, offered: dict[str, Any], e
     ``forced`` ones it has (these override explicit options: a dry run's ``activate=False``)."""
     options_cls = registry.options(kind, name)
     fields = {f.name: f for f in dataclasses.fields(options_cls)}
+    flag = OPT_FLAG.get(kind, f"--{kind}-opt")
+    unknown = [k for k in explicit if k not in fields]
+    if unknown:
+        raise InvalidInputError(flag, unknown[0], f"options of {kind} {name!r}: {', '.join(fields) or 'none'}")
     opts = {k: v for k, v in offered.items() if v is not None and k in fields}
     opts.update(explicit)
     opts.update({k: v for k, v in (forced or {}).items() if k in fields})
-    flag = OPT_FLAG.get(kind, f"--{kind}-opt")
     for f in fields.values():
         required = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
         if required and f.name not in opts:

@@ -163,3 +163,33 @@ def test_heldout_smoke_trains_per_fold_and_resumes_without_retraining(tmp_path):
     res = run(["eval", "--resume", str(out)])
     assert res.returncode == 0 and "training" not in res.stderr and "0 trials" in res.stderr
     assert (out / "results.jsonl").read_text().count("\n") == len(rows)
+
+
+def test_tactile_option_selects_a_simulated_backend_and_refuses_others(tmp_path):
+    args = ["eval", "--generator", "oracle", "--controllers", "scripted", "--classes", "lemon", "--trials", "1",
+            "--tactile-res", "100x175", "--world", "ideal", "--workers", "0"]
+    res = run(args + ["--tactile", "sim-noisy", "--out", str(tmp_path / "noisy"), "--json"])
+    assert res.returncode == 0, res.stderr
+    assert json.loads((tmp_path / "noisy" / "run.json").read_text())["tactile"] == "sim-noisy"
+    res = run(args + ["--tactile", "xense", "--out", str(tmp_path / "x")])
+    assert res.returncode == 2 and res.stderr.strip().count("\n") == 0
+    assert "tactile: got 'xense'" in res.stderr and "sim-indentation, sim-noisy" in res.stderr
+
+
+def test_weights_reach_the_generator_and_a_bad_path_is_one_line(tmp_path):
+    base = ["eval", "--generator", "vgn", "--controllers", "raw", "--classes", "lemon", "--trials", "1",
+            "--tactile-res", "100x175", "--workers", "0"]
+    res = run(base + ["--weights", str(tmp_path / "BAD_PATH"), "--out", str(tmp_path / "bad")])
+    assert res.returncode == 2 and res.stderr.strip().count("\n") == 0, res.stderr
+    assert f"weights: got '{tmp_path / 'BAD_PATH'}'" in res.stderr
+    (tmp_path / "wrong.pth").write_bytes(b"not a checkpoint")  # exists, so only the worker's load can refuse it
+    res = run(base + ["--weights", str(tmp_path / "wrong.pth"), "--out", str(tmp_path / "wrong")])
+    assert res.returncode == 0, res.stderr
+    (row,) = [json.loads(l) for l in (tmp_path / "wrong" / "results.jsonl").read_text().splitlines()]
+    assert row["error"] and "wrong.pth" in row["reason"]  # the generator was built with these weights
+    models = os.environ.get("GRASPTUNE_MODELS")
+    if not models:
+        pytest.skip("no models folder ($GRASPTUNE_MODELS)")
+    res = run(base + ["--weights", os.path.join(models, "vgn", "vgn_conv.pth"), "--out", str(tmp_path / "ok")])
+    assert res.returncode == 0, res.stderr
+    assert json.loads((tmp_path / "ok" / "run.json").read_text())["weights"].endswith("vgn_conv.pth")

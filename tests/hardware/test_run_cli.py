@@ -245,3 +245,24 @@ def test_learned_policy_at_the_paper_speed_limits(cell):
     (rec,) = TrialLog(cell["dir"] / "trials.jsonl").records()
     assert rec.controller == "grasptune" and rec.stable_hold is False and rec.phase == "done"
     assert len([t for t in ticks_of(cell["dir"] / "ticks.jsonl") if t["event"] == "tick"]) == rec.refinement_steps
+
+
+def test_example_observer_plugin_is_called_once_per_tick_in_run(cell, tmp_path, monkeypatch):
+    from tests.test_observer_hooks import episodes, example_paths
+
+    for path in reversed(example_paths(tmp_path)):
+        monkeypatch.syspath_prepend(path)
+    monkeypatch.setenv("GRASPTUNE_EXAMPLE_LOG", str(tmp_path / "events.jsonl"))
+    for side in ("left", "right"):
+        cell[side].press(row=350, col=200, radius_px=40, amplitude=40)
+    result = invoke(*cell["args"], *cell["proposal"], *FAST_ARM, "--controller", "scripted", "--category", "apple",
+                    "--outcome", "held", "--note", "", "--yes")
+    assert result.exit_code == 0, result.output
+    (rec,) = TrialLog(cell["dir"] / "trials.jsonl").records()
+    (ep,) = episodes(tmp_path / "events.jsonl")
+    logged = [t["step"] for t in ticks_of(cell["dir"] / "ticks.jsonl") if t["event"] == "tick"]
+    assert [e["step"] for e in ep if e["event"] == "step"] == logged == list(range(rec.refinement_steps))
+    assert ep[0]["tactile"] == "xense" and ep[-1] == {"event": "end", "stable_hold": rec.judge_stable_hold,
+                                                      "refinement_steps": rec.refinement_steps}
+    ticks = [e["tick"] for e in ep if e["event"] == "tick"]
+    assert ticks == list(range(1, len(ticks) + 1)) and len(ticks) > rec.refinement_steps

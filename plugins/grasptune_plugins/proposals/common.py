@@ -173,6 +173,19 @@ def check_top_k(top_k: int | None) -> int | None:
     return int(top_k)
 
 
+def check_weights(weights, relative: str):
+    """``weights`` (None: the models folder's default) must be an existing file, or a models folder holding
+    ``relative``: checked when the adapter is built, so ``--weights BAD_PATH`` fails before any scene runs."""
+    if weights is None:
+        return None
+    from pathlib import Path
+
+    p = Path(weights).expanduser()
+    if p.is_file() or (p.is_dir() and (p / relative).is_file()):
+        return weights
+    raise InvalidInputError("weights", str(weights), f"an existing weights file, or a models folder holding {relative}")
+
+
 def select(proposals: list[GraspProposal], threshold: float | None, top_k: int | None) -> list[GraspProposal]:
     """Keep ``score >= threshold`` (order kept); then, if ``top_k``, the k best by score (best first, stable)."""
     kept = proposals if threshold is None else [p for p in proposals if p.score >= threshold]
@@ -192,6 +205,6 @@ def make_proposal(T_base_tcp: np.ndarray, width_m: float, score: float, source: 
 
 __all__ = [
     "CONTACT_GRASPNET_FRAME", "GRASPNET_FRAME", "INPUT_ROTATION_TOL", "MIN_WIDTH_M", "NativeFrame",
-    "VGN_FRAME", "check_array", "check_pose", "check_rotations", "check_threshold", "check_top_k", "clip_width",
+    "VGN_FRAME", "check_array", "check_weights", "check_pose", "check_rotations", "check_threshold", "check_top_k", "clip_width",
     "make_proposal", "native_to_tcp_pose", "nearest_rotation", "resolve_pad_offset", "select", "tcp_to_native_pose",
 ]

@@ -16,7 +16,7 @@ import numpy as np
 from grasptune_sdk.errors import InvalidInputError
 from grasptune_sdk.types import BUILTIN_GRIPPER, GraspProposal, GripperSpec
 
-from ..common import check_pose, check_threshold, check_top_k, resolve_pad_offset, select
+from ..common import check_pose, check_threshold, check_top_k, check_weights, resolve_pad_offset, select
 from .convert import load_saved_result, to_proposals
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -53,7 +53,7 @@ class ContactGraspNetAdapter:
         self.threshold = check_threshold(threshold)
         self.top_k = check_top_k(top_k)
         self.allow_pickle = bool(allow_pickle)
-        self.weights = weights
+        self.weights = check_weights(weights, "contact_graspnet/current.pth")
         self._model: ContactGraspNet | None = None
 
     # -- network -----------------------------------------------------------------------------------

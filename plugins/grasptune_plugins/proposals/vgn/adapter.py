@@ -17,8 +17,8 @@ from grasptune_sdk.errors import InvalidInputError
 from grasptune_sdk.types import BUILTIN_GRIPPER, GraspProposal, GripperSpec
 
 from ..common import (
-    VGN_FRAME, check_pose, check_threshold, check_top_k, make_proposal, native_to_tcp_pose, resolve_pad_offset,
-    select,
+    VGN_FRAME, check_pose, check_threshold, check_top_k, check_weights, make_proposal, native_to_tcp_pose,
+    resolve_pad_offset, select,
 )
 from .postprocess import DEFAULT_THRESHOLD, VGNGrasp, select_grasps
 from .tsdf import TSDFGrid, check_views, integrate
@@ -63,7 +63,7 @@ class VGNAdapter:
         self, weights: str | None = None, pad_offset_m: float | None = None, gripper: GripperSpec = BUILTIN_GRIPPER,
         threshold: float | None = None, top_k: int | None = None,
     ) -> None:
-        self.weights = weights
+        self.weights = check_weights(weights, "vgn/vgn_conv.pth")
         self.gripper = gripper
         self.pad_offset_m = resolve_pad_offset(pad_offset_m, gripper)
         # The 0.9 quality cut is part of VGN's own post-processing (corl2020), hence the default.
