@@ -1,4 +1,7 @@
-"""Training orchestration: one shared demonstration store, the right `grasptune train` calls, and resumability."""
+"""Training orchestration: one shared demonstration store, the right stage processes, and resumability.
+
+The stage processes run ``python -m grasptune_sdk.learn.recipe`` (never the CLI); here they are recorded as the
+argument lists :func:`grasptune_sdk.learn.recipe.stage_args` gives them."""
 
 import json
 
@@ -6,20 +9,24 @@ import pytest
 
 from grasptune_sdk.bench import training
 from grasptune_sdk.bench.options import Request, build_config
+from grasptune_sdk.learn.recipe import StageJob, stage_args
 
 
 @pytest.fixture
 def calls(monkeypatch):
-    """Replace the `grasptune` subprocess with a recorder; stage 3 writes policy.pt like the real one."""
+    """Replace the stage processes and the collection with recorders; stage 3 writes policy.pt like the real one."""
     seen = []
 
-    def fake_cli(args):
-        seen.append(args)
-        if args[0] == "train" and args[args.index("--stage") + 1] == "3":
-            out = args[args.index("--out") + 1]
-            (training.Path(out) / "policy.pt").write_bytes(b"ckpt")
+    def fake_stage(job):
+        seen.append(["train", *stage_args(job)])
+        if job.stage == "3":
+            (job.out / "policy.pt").write_bytes(b"ckpt")
 
-    monkeypatch.setattr(training, "_cli", fake_cli)
+    def fake_collect(data, preset, seed, workers, tactile_shape, generators, *rest):
+        seen.append(["collect", "--out", str(data), "--preset", preset, "--generators", ",".join(generators)])
+
+    monkeypatch.setattr(training, "_stage_process", fake_stage)
+    monkeypatch.setattr(training, "collect_demos", fake_collect)
     return seen
 
 
@@ -61,3 +68,14 @@ def test_a_hand_placed_policy_counts_as_trained(tmp_path, calls):
     (job.out_dir / "policy.pt").write_bytes(b"mine")
     training.run_training(cfg, tmp_path, workers=1, log=lambda m: None)
     assert calls == []
+
+
+def test_stage_arguments_round_trip_through_the_recipe_entry_point(tmp_path, monkeypatch):
+    from grasptune_sdk.learn import recipe
+
+    job = StageJob("2", tmp_path / "d", tmp_path / "o", "smoke", 3, "no-tactile", ("lemon", "plum"), (100, 175),
+                   "sim-noisy")
+    got = []
+    monkeypatch.setattr(recipe, "run_stage", got.append)
+    recipe.main(stage_args(job))
+    assert got == [job]

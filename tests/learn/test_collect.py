@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 from grasptune_sdk.collect import CollectConfig, ProposalSource, collect
+from grasptune_sdk import hookimpl
 from grasptune_sdk.errors import InvalidInputError
+from grasptune_sdk.plugins import build_registry, get_plugin_manager
 
 
 def test_sources_alternate_and_are_logged(tmp_path):
@@ -23,15 +25,28 @@ def test_sources_alternate_and_are_logged(tmp_path):
 
 
 class _Nothing:
+    """A registered generator that never admits anything."""
+
+    name = "none"
+
     def propose_sim(self, world, scene, rng):
         return []
+
+    def from_file(self, path, camera_pose=None):
+        return []
+
+
+class _NothingPlugin:
+    @hookimpl
+    def grasptune_register(self, registry):
+        registry.add("proposal", _Nothing)
 
 
 def test_a_generator_that_admits_nothing_falls_back_to_the_oracle():
     from grasptune_sdk.sim import SimWorld
 
-    source = ProposalSource(("lemon",))
-    source._generators["none"] = _Nothing()
+    registry = build_registry(get_plugin_manager(extra_plugins=[_NothingPlugin()]))
+    source = ProposalSource(("lemon",), registry=registry)
     with SimWorld(tactile_shape=(100, 175)) as world:
         proposal, label = source.propose(world, "none", "lemon", 2**31 + 5, 10.0, 5.0)
     assert label == "oracle-fallback" and np.isfinite(proposal.pose).all()

@@ -160,16 +160,18 @@ def test_large_clouds_are_subsampled_deterministically():
     np.zeros((3000, 4)), np.zeros(3000), np.zeros((100, 3)), "cloud",
     np.where(np.arange(9000).reshape(3000, 3) == 7, np.nan, 0.0),
 ])
-def test_malformed_clouds_are_rejected_before_the_network(points):
+def test_malformed_clouds_are_rejected_before_the_network(points, tmp_path):
+    unloadable = tmp_path / "not_a_checkpoint.pth"  # exists, so only loading it could fail: it is never loaded
+    unloadable.write_bytes(b"x")
     with pytest.raises(InvalidInputError) as err:
-        ContactGraspNetAdapter(weights="/nonexistent.pth").from_points(points)
+        ContactGraspNetAdapter(weights=str(unloadable)).from_points(points)
     assert err.value.field == "points_m"
 
 
-def test_missing_weights_are_reported():
+def test_missing_weights_are_reported_when_the_adapter_is_built():
     with pytest.raises(InvalidInputError) as err:
-        ContactGraspNetAdapter(weights="/nonexistent/dir").from_points(box_scene(3000)[0])
-    assert err.value.field in ("models", "weights")
+        ContactGraspNetAdapter(weights="/nonexistent/dir")
+    assert err.value.field == "weights" and "/nonexistent/dir" in str(err.value)
 
 
 def test_propose_sim_on_a_simulated_scene(adapter):
