@@ -23,11 +23,14 @@ import time
 import uuid
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
-from typing import Any, Iterator
+from typing import TYPE_CHECKING, Any, Iterator
 
 import numpy as np
 
 from .errors import GraspTuneError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .bench.rows import TrialRow
 
 SCHEMA = 1
 # paper order: baselines first, so comparisons read "grasptune-vs-raw"
@@ -120,15 +123,17 @@ class TrialRecord:
         known = {f.name for f in fields(cls)}
         return cls(**{k: v for k, v in doc.items() if k in known})
 
-    def to_row(self) -> dict[str, Any]:
-        """The results row :func:`grasptune_sdk.bench.summary.summarize` reads (see the module docstring)."""
-        return {
-            "generator": self.generator, "category": self.category, "occlusion": float(self.occlusion),
-            "seed": self.trial_id, "trial": self.trial_id, "policy_seed": self.seed, "controller": self.controller,
-            "admitted": self.admitted, "stable_hold": self.admitted and self.stable_hold,
-            "reason": self.reason, "n_proposals": self.n_proposals, "n_admitted": self.n_admitted,
-            "wall_s": self.wall_s, "trial_wall_s": self.wall_s, "finished_at": self.finished_at,
-        }
+    def to_row(self) -> "TrialRow":
+        """The :class:`~grasptune_sdk.bench.rows.TrialRow` the bench's summary reads (see the module docstring):
+        the trial id stands in for the episode seed and trial index, ``policy_seed`` is the policy's seed."""
+        from .bench.rows import TrialRow
+
+        return TrialRow(
+            generator=self.generator, category=self.category, occlusion=float(self.occlusion), seed=self.trial_id,
+            trial=self.trial_id, policy_seed=self.seed, controller=self.controller, admitted=self.admitted,
+            stable_hold=self.admitted and self.stable_hold, reason=self.reason, n_proposals=self.n_proposals,
+            n_admitted=self.n_admitted, wall_s=self.wall_s, trial_wall_s=self.wall_s, finished_at=self.finished_at,
+        )
 
 
 class TrialLog:

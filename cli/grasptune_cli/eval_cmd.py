@@ -223,7 +223,7 @@ def _evaluate_with_progress(proto, config, store, execution) -> None:
         def on_rows(rows):
             for r in rows:
                 held["n"] += 1
-                held["ok"] += int(bool(r.get("stable_hold")))
+                held["ok"] += int(r.stable_hold)
             bar.update(task, advance=1, description=f"trials (held {held['ok']}/{held['n']} episodes)")
 
         proto.evaluate_pending(config, store, execution, lambda m: console.print(m, markup=False, highlight=False),

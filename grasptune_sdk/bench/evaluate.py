@@ -14,7 +14,8 @@ from typing import Callable
 
 from . import pool
 from .config import EvalConfig
-from .plan import plan, row_key
+from .plan import plan
+from .rows import TrialRow
 from .results import ResultsStore
 
 
@@ -29,9 +30,9 @@ class Execution:
 
 def pending(config: EvalConfig, store: ResultsStore) -> list[pool.Task]:
     """Trials with the controllers still missing for each, and a recorded row to reuse its proposal."""
-    done: dict[tuple, dict[str, dict]] = {}
-    for r in store.rows():
-        done.setdefault(row_key(r, config.seed), {})[r["controller"]] = r
+    done: dict[tuple, dict[str, TrialRow]] = {}
+    for r in store.trial_rows(config.seed):
+        done.setdefault(r.key, {})[r.controller] = r
     todo = []
     for trial in plan(config):
         have = done.get(trial.key, {})
@@ -41,16 +42,16 @@ def pending(config: EvalConfig, store: ResultsStore) -> list[pool.Task]:
     return todo
 
 
-def _reusable(rows: dict[str, dict]) -> dict | None:
+def _reusable(rows: dict[str, TrialRow]) -> TrialRow | None:
     """A finished row of the trial whose proposal can be reused (not one whose proposal step failed)."""
     for r in rows.values():
-        if "proposal" in r or (not r.get("error") and not r.get("admitted")):
+        if r.proposal is not None or (not r.error and not r.admitted):
             return r
     return None
 
 
 def run(config: EvalConfig, store: ResultsStore, execution: Execution = Execution(),
-        on_rows: Callable[[list[dict]], None] | None = None, log: Callable[[str], None] | None = None,
+        on_rows: Callable[[list[TrialRow]], None] | None = None, log: Callable[[str], None] | None = None,
         tasks: list[pool.Task] | None = None, fns: pool.WorkerFns = pool.DEFAULT_FNS) -> int:
     """Run every pending trial (or ``tasks``); returns how many trials were executed now. ``fns``: what the
     local workers run (replaceable in tests)."""
@@ -59,10 +60,9 @@ def run(config: EvalConfig, store: ResultsStore, execution: Execution = Executio
         return 0
     log = log or eprint
 
-    def sink(rows: list[dict]) -> None:
-        now = time.time()
-        for r in rows:
-            r.setdefault("finished_at", now)  # wall-clock of the append, for the run's measured duration
+    def sink(rows: list[TrialRow]) -> None:
+        now = time.time()  # wall-clock of the append, for the run's measured duration
+        rows = [r if r.finished_at is not None else r.replace(finished_at=now) for r in rows]
         store.append(rows)
         if on_rows:
             on_rows(rows)

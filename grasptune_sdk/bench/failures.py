@@ -16,32 +16,34 @@ from __future__ import annotations
 
 from collections import Counter, defaultdict
 
+from .rows import TrialRow, as_rows
+
 ROTATION_DEG = 20.0
 OFF_OBJECT_M = 0.01
 MODES = ("off-object", "push-out", "one-sided", "slip", "rotation", "error")
 
 
-def failure_mode(row: dict) -> str | None:
+def failure_mode(row: TrialRow | dict) -> str | None:
     """The failure mode of one executed row, or None when it held or was not admitted."""
-    if not row.get("admitted") or row.get("stable_hold"):
+    (row,) = as_rows([row])
+    if not row.admitted or row.stable_hold:
         return None
-    if row.get("error"):
+    if row.error:
         return "error"
-    reason = str(row.get("reason", ""))
-    if not row.get("post_close_ready"):
-        if "neither finger" not in reason:
+    if not row.post_close_ready:
+        if "neither finger" not in row.reason:
             return "one-sided"
-        return "off-object" if (row.get("top_to_object_m") or 0.0) > OFF_OBJECT_M else "push-out"
-    turned = (row.get("object_rotation_deg") or 0.0) > ROTATION_DEG
+        return "off-object" if (row.top_to_object_m or 0.0) > OFF_OBJECT_M else "push-out"
+    turned = (row.object_rotation_deg or 0.0) > ROTATION_DEG
     return "rotation" if turned else "slip"
 
 
-def per_class_failures(rows: list[dict], controller: str) -> dict[str, Counter]:
+def per_class_failures(rows: list[TrialRow] | list[dict], controller: str) -> dict[str, Counter]:
     """``{category: Counter(mode)}`` for one controller's failed rows."""
     out: dict[str, Counter] = defaultdict(Counter)
-    for r in rows:
-        if r.get("controller") == controller:
+    for r in as_rows(rows):
+        if r.controller == controller:
             mode = failure_mode(r)
             if mode:
-                out[r["category"]][mode] += 1
+                out[r.category][mode] += 1
     return dict(out)

@@ -23,9 +23,10 @@ from typing import Callable
 
 from . import runner
 from .plan import Trial
+from .rows import TrialRow
 
-Task = tuple[Trial, list[str], "dict | None"]  # trial, controllers still missing, recorded proposal row
-OnRows = Callable[[list[dict]], None]
+Task = tuple[Trial, list[str], "TrialRow | None"]  # trial, controllers still missing, recorded proposal row
+OnRows = Callable[[list[TrialRow]], None]
 _CTX = mp.get_context("spawn")  # fresh interpreters: no inherited GL or MuJoCo state
 
 
@@ -121,7 +122,7 @@ def _isolated_main(conn, fns: WorkerFns, init_args: tuple, task: Task) -> None:
     conn.close()
 
 
-def run_isolated(task: Task, init_args: tuple, fns: WorkerFns = DEFAULT_FNS) -> list[dict]:
+def run_isolated(task: Task, init_args: tuple, fns: WorkerFns = DEFAULT_FNS) -> list[TrialRow]:
     """Run one task alone in a fresh process; a second hard crash becomes error rows naming the signal."""
     parent, child = _CTX.Pipe(duplex=False)
     proc = _CTX.Process(target=_isolated_main, args=(child, fns, init_args, task), daemon=True)

@@ -17,6 +17,7 @@ from .evaluate import Execution
 from .presets import COLLECT_S, TRAIN_JOB_S, estimate_eval_seconds, format_duration, measured_trial_seconds
 from .report import write_report
 from .results import ResultsStore
+from .rows import TrialRow
 from .summary import summarize
 
 Log = Callable[[str], None]
@@ -67,7 +68,7 @@ def train_if_needed(config: EvalConfig, store: ResultsStore, workers: int, log: 
 
 
 def evaluate_pending(config: EvalConfig, store: ResultsStore, execution: Execution, log: Log,
-                     on_rows: Callable[[list[dict]], None] | None = None, tasks: list | None = None,
+                     on_rows: Callable[[list[TrialRow]], None] | None = None, tasks: list | None = None,
                      on_mesh: Callable | None = None) -> int:
     """Evaluate every pending trial (``tasks``: ``evaluate.pending`` already computed by the caller), printing a
     wall-time estimate before (mesh preparation included) and again once measured. ``--objects`` meshes not
@@ -90,9 +91,9 @@ def evaluate_pending(config: EvalConfig, store: ResultsStore, execution: Executi
     seen = {"n": 0, "t0": time.time()}
     fresh: list[dict] = []
 
-    def sink(rows: list[dict]) -> None:
+    def sink(rows: list[TrialRow]) -> None:
         seen["n"] += 1
-        fresh.extend(rows)
+        fresh.extend(r.to_json() for r in rows)
         if seen["n"] == REESTIMATE_AFTER and len(tasks) > 2 * REESTIMATE_AFTER:
             left = tasks[seen["n"]:]
             est2, _ = estimate_eval_seconds(left, config.tactile_shape, n_workers, measured_trial_seconds(fresh))
@@ -105,8 +106,7 @@ def evaluate_pending(config: EvalConfig, store: ResultsStore, execution: Executi
 
 def finalize(config: EvalConfig, store: ResultsStore, html: bool = False) -> dict[str, Any]:
     """Recompute ``summary.json`` and the report from ``results.jsonl``; returns the summary."""
-    rows = list(store.rows())
-    summary = summarize(rows, list(config.controllers))
+    summary = summarize(list(store.trial_rows(config.seed)), list(config.controllers))
     summary["run"] = {"protocol": config.protocol, "preset": config.preset, "generators": list(config.generators),
                       "seeds": list(config.seeds), "notes": notes(config),
                       "training": training.training_walls(training.jobs(config, store.dir)),
@@ -123,7 +123,7 @@ def _replays(store: ResultsStore) -> list[dict]:
 
 
 def run(config: EvalConfig, store: ResultsStore, execution: Execution = Execution(), *, html: bool = False,
-        log: Log = evaluate.eprint, on_rows: Callable[[list[dict]], None] | None = None) -> dict[str, Any]:
+        log: Log = evaluate.eprint, on_rows: Callable[[list[TrialRow]], None] | None = None) -> dict[str, Any]:
     """Train (heldout / ablation), evaluate what is pending, and rebuild summary and report."""
     train_if_needed(config, store, execution.workers or 1, log)
     evaluate_pending(config, store, execution, log, on_rows)

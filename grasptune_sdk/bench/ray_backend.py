@@ -16,7 +16,6 @@ from typing import Callable
 
 from ..errors import InvalidInputError, MissingDependencyError
 from . import runner
-from .plan import row_key
 from .pool import OnRows, Task
 
 RUNTIME_ENV = {"env_vars": {"MUJOCO_GL": "egl", "OMP_NUM_THREADS": "1"}}
@@ -87,7 +86,7 @@ def _first_pass(ray, actor_cls, tasks: list[Task], n: int, init_args: tuple, on_
             rows = pool.get_next_unordered()
         except ray.exceptions.RayActorError:
             continue  # that trial stays in `waiting`; the pool drops the dead actor
-        waiting.pop(row_key(rows[0], 0), None)
+        waiting.pop(rows[0].key, None)
         on_rows(rows)
     return list(waiting.values())  # lost with a dead actor, or never started because every actor died
 

@@ -15,6 +15,8 @@ from typing import Any, Iterator
 
 from ..errors import ResultsDirError
 
+from .rows import TrialRow
+
 RESULTS = "results.jsonl"
 RUN_CONFIG = "run.json"
 
@@ -57,8 +59,15 @@ class ResultsStore:
             with open(self.results_path, "r+b") as fh:
                 fh.truncate(keep)
 
+    def trial_rows(self, default_run_seed: int = 0) -> Iterator[TrialRow]:
+        """Every complete row as a :class:`~.rows.TrialRow` (rows of runs before replicates carry no
+        ``run_seed``: they get ``default_run_seed``, the run's first base seed)."""
+        for i, d in enumerate(self.rows()):
+            d.setdefault("run_seed", default_run_seed)
+            yield TrialRow.from_json(d, where=f"{self.results_path.name} row {i + 1}")
+
     def rows(self) -> Iterator[dict[str, Any]]:
-        """Every complete trial row, in file order."""
+        """Every complete trial row as stored (JSON objects), in file order; :meth:`trial_rows` types them."""
         if not self.results_path.exists():
             return
         with open(self.results_path, "rb") as fh:
@@ -70,9 +79,11 @@ class ResultsStore:
                 except json.JSONDecodeError:
                     continue
 
-    def append(self, rows: list[dict[str, Any]]) -> None:
-        """Append rows (all controllers of one trial) durably."""
-        payload = "".join(json.dumps(r, sort_keys=True) + "\n" for r in rows)
+    def append(self, rows: list[TrialRow] | list[dict[str, Any]]) -> None:
+        """Append rows (all controllers of one trial) durably: TrialRows from the bench, or JSON objects from a
+        tool that splices stored rows."""
+        payload = "".join(json.dumps(r.to_json() if isinstance(r, TrialRow) else r, sort_keys=True) + "\n"
+                          for r in rows)
         with open(self.results_path, "a", encoding="utf-8") as fh:
             fh.write(payload)
             fh.flush()

@@ -31,7 +31,8 @@ class TrialRow:
     trial's physics draw). Outcome: ``stable_hold``, ``reason``, ``phase``, ``refinement_steps``,
     ``final_close_trigger``, ``post_close_ready``, ``final_residual`` ``(dx_m, dy_m, dz_m, dyaw_rad)`` in the
     proposal's TCP frame, ``final_height_m`` / ``object_rotation_deg`` (sim truth, failure analysis only),
-    ``checkpoint``, ``error`` / ``traceback``. Timing (seconds; never part of an outcome): ``wall_s`` (episode),
+    ``checkpoint``, ``policy_seed`` (real-robot rows: the policy's seed; their ``seed`` and ``trial`` are the trial
+    id), ``error`` / ``traceback``. Timing (seconds; never part of an outcome): ``wall_s`` (episode),
     ``trial_wall_s``, ``finished_at`` (Unix time of the append).
     """
 
@@ -39,8 +40,8 @@ class TrialRow:
     category: str
     controller: str
     occlusion: float = 0.0
-    seed: int = 0
-    trial: int = 0
+    seed: int | str = 0
+    trial: int | str = 0
     run_seed: int = 0
     fold: str = ""
     admitted: bool = False
@@ -62,6 +63,7 @@ class TrialRow:
     final_height_m: float | None = None
     object_rotation_deg: float | None = None
     checkpoint: str | None = None
+    policy_seed: int | None = None
     error: bool = False
     traceback: str | None = None
     wall_s: float | None = None

@@ -11,7 +11,6 @@ caller, which appends them durably. The same :class:`TrialWorker` serves local p
 from __future__ import annotations
 
 import contextlib
-import fnmatch
 import os
 import signal
 import threading
@@ -31,6 +30,7 @@ from ..types import GraspProposal, Outcome
 from .components import generator_options, policy_options
 from .config import EvalConfig
 from .plan import Trial, bind
+from .rows import TrialRow
 
 _WORKER: "TrialWorker | None" = None  # one per local worker process
 PROPOSAL_INFO = ("n_proposals", "n_admitted", "top_to_object_m", "occlusion_achieved", "screen_reason", "draw",
@@ -98,8 +98,8 @@ class TrialWorker:
         with self.observers.attached(observer):
             return refiner.execute(proposal)
 
-    def run_trial(self, trial: Trial, controllers: list[str], recorded: dict | None = None,
-                  observer=None) -> list[dict[str, Any]]:
+    def run_trial(self, trial: Trial, controllers: list[str], recorded: TrialRow | None = None,
+                  observer=None) -> list[TrialRow]:
         """Run ``controllers`` on one trial; never raises (errors become rows with ``error: true``).
 
         ``observer`` (an extra observer plugin, e.g. a replay recorder) is attached to every episode."""
@@ -107,30 +107,24 @@ class TrialWorker:
         try:
             proposal, info = self._proposal(trial, recorded)
         except Exception as exc:  # a generator crash fails this trial only
-            return [{**base_row(trial, c), "admitted": False, "stable_hold": False, "error": True,
-                     "reason": f"error in proposal: {exc!r}", "traceback": traceback.format_exc(limit=5)}
-                    for c in controllers]
+            return [base_row(trial, c).replace(error=True, reason=f"error in proposal: {exc!r}",
+                                               traceback=traceback.format_exc(limit=5)) for c in controllers]
         bindings = bind(self.config, self.run_dir, trial.fold, trial.run_seed)
         rows = [self._execute_row(trial, bindings[c], proposal, info, observer) for c in controllers]
-        for r in rows:
-            r["trial_wall_s"] = time.perf_counter() - t0
-        return rows
+        return [r.replace(trial_wall_s=time.perf_counter() - t0) for r in rows]
 
-    def _proposal(self, trial: Trial, recorded: dict | None) -> tuple[GraspProposal | None, dict[str, Any]]:
+    def _proposal(self, trial: Trial, recorded: TrialRow | None) -> tuple[GraspProposal | None, dict[str, Any]]:
         if recorded is None:
             return self.propose(trial)
-        info = {k: recorded.get(k) for k in PROPOSAL_INFO}
-        proposal = recorded.get("proposal")
-        return (GraspProposal(**proposal) if proposal else None), info
+        info = {k: getattr(recorded, k) for k in PROPOSAL_INFO}
+        return (GraspProposal(**recorded.proposal) if recorded.proposal else None), info
 
     def _execute_row(self, trial: Trial, binding, proposal: GraspProposal | None, info: dict,
-                     observer=None) -> dict[str, Any]:
-        row = {**base_row(trial, binding.label), **info, "admitted": proposal is not None}
-        if binding.checkpoint:
-            row["checkpoint"] = binding.checkpoint
+                     observer=None) -> TrialRow:
+        row: dict[str, Any] = {**info, "admitted": proposal is not None, "checkpoint": binding.checkpoint or None}
         if proposal is None:
             row.update(stable_hold=False, reason=f"no admitted proposal ({info['screen_reason'] or 'none produced'})")
-            return row
+            return base_row(trial, binding.label).replace(**row)
         row["proposal"] = proposal.to_json()
         t1 = time.perf_counter()
         try:
@@ -144,7 +138,7 @@ class TrialWorker:
         except Exception as exc:  # a controller crash (or a missing checkpoint) fails this episode only
             row.update(stable_hold=False, reason=f"error: {exc!r}", error=True, traceback=traceback.format_exc(limit=5))
         row["wall_s"] = time.perf_counter() - t1
-        return row
+        return base_row(trial, binding.label).replace(**row)
 
 
     def _final_object_state(self) -> dict[str, float]:
@@ -192,17 +186,15 @@ def _box_distance(point_m: np.ndarray, surface_m: np.ndarray) -> float:
     return float(np.linalg.norm(np.maximum(np.maximum(lo - point_m, 0.0), point_m - hi)))
 
 
-def base_row(trial: Trial, controller: str) -> dict[str, Any]:
-    """The identifying fields every row of a trial carries."""
-    return {"generator": trial.generator, "category": trial.category, "occlusion": trial.occlusion,
-            "seed": trial.seed, "trial": trial.index, "controller": controller, "run_seed": trial.run_seed,
-            "fold": trial.fold}
+def base_row(trial: Trial, controller: str) -> TrialRow:
+    """The identifying fields every row of a trial carries (not admitted, not held until said otherwise)."""
+    return TrialRow(generator=trial.generator, category=trial.category, occlusion=trial.occlusion, seed=trial.seed,
+                    trial=trial.index, controller=controller, run_seed=trial.run_seed, fold=trial.fold)
 
 
-def crash_rows(trial: Trial, controllers: list[str], reason: str) -> list[dict[str, Any]]:
+def crash_rows(trial: Trial, controllers: list[str], reason: str) -> list[TrialRow]:
     """Rows for a trial whose worker process died (segfault, kill): recorded as errors, never lost."""
-    return [{**base_row(trial, c), "admitted": False, "stable_hold": False, "error": True, "reason": reason}
-            for c in controllers]
+    return [base_row(trial, c).replace(error=True, reason=reason) for c in controllers]
 
 
 def init_worker(config_json: dict, run_dir: str) -> None:
@@ -213,16 +205,8 @@ def init_worker(config_json: dict, run_dir: str) -> None:
     _WORKER = TrialWorker(EvalConfig.from_json(config_json), run_dir)
 
 
-def run_trial(trial: Trial, controllers: list[str], recorded: dict | None = None) -> list[dict[str, Any]]:
-    """Entry point for pool workers: run one trial in this process's world."""
+def run_trial(trial: Trial, controllers: list[str], recorded: TrialRow | None = None) -> list[TrialRow]:
+    """Entry point for pool workers: run one trial in this process's world (tests inject their own through
+    :class:`~grasptune_sdk.bench.pool.WorkerFns`, e.g. one that crashes the worker on chosen trials)."""
     assert _WORKER is not None, "call init_worker first"
-    _maybe_crash_for_tests(trial)
     return _WORKER.run_trial(trial, controllers, recorded)
-
-
-def _maybe_crash_for_tests(trial: Trial) -> None:
-    """``GRASPTUNE_TEST_CRASH=generator/category/index/run_seed`` (fnmatch pattern) segfaults this worker on
-    the matching trials: how the crash-tolerance tests produce a real hard crash."""
-    pattern = os.environ.get("GRASPTUNE_TEST_CRASH")
-    if pattern and fnmatch.fnmatchcase(f"{trial.generator}/{trial.category}/{trial.index}/{trial.run_seed}", pattern):
-        os.kill(os.getpid(), signal.SIGSEGV)

@@ -1,4 +1,4 @@
-"""``summary.json`` and the printed tables, always recomputed from ``results.jsonl``.
+"""``summary.json`` and the printed tables, always recomputed from ``results.jsonl`` (typed :class:`~.rows.TrialRow` s).
 
 Rates are P(stable hold | proposal admitted): rows without an admitted proposal count in the proposal
 statistics but not in any controller's ``n``. A trial that errored counts as a failure. The top-level
@@ -14,7 +14,7 @@ from collections import defaultdict
 from itertools import combinations
 from typing import Any, Iterable
 
-from .plan import row_key
+from .rows import TrialRow, as_rows
 from .stats import Difference, Rate
 
 ALL_PAIRS_MAX = 4  # with more controllers (ablations), compare each with the first and with the full model
@@ -31,31 +31,31 @@ def comparison_pairs(controllers: list[str]) -> list[tuple[str, str]]:
     return pairs
 
 
-def _rates(rows: Iterable[dict], controllers: list[str]) -> dict[str, Rate]:
+def _rates(rows: Iterable[TrialRow], controllers: list[str]) -> dict[str, Rate]:
     n: dict[str, int] = defaultdict(int)
     k: dict[str, int] = defaultdict(int)
     for r in rows:
-        if r.get("admitted"):
-            n[r["controller"]] += 1
-            k[r["controller"]] += int(bool(r["stable_hold"]))
+        if r.admitted:
+            n[r.controller] += 1
+            k[r.controller] += int(bool(r.stable_hold))
     return {c: Rate(n[c], k[c]) for c in controllers}
 
 
-def block(rows: list[dict], controllers: list[str], pairs: list[tuple[str, str]]) -> dict[str, Any]:
+def block(rows: list[TrialRow], controllers: list[str], pairs: list[tuple[str, str]]) -> dict[str, Any]:
     """Rates per controller and the differences for ``pairs`` over ``rows``."""
     rates = _rates(rows, controllers)
     comps = {f"{a}-vs-{b}": Difference(rates[a], rates[b]).to_json() for a, b in pairs}
     return {"controllers": {c: r.to_json() for c, r in rates.items()}, "comparisons": comps}
 
 
-def _groups(rows: list[dict], key: str) -> dict[str, list[dict]]:
-    groups: dict[str, list[dict]] = defaultdict(list)
+def _groups(rows: list[TrialRow], key: str) -> dict[str, list[TrialRow]]:
+    groups: dict[str, list[TrialRow]] = defaultdict(list)
     for r in rows:
-        groups[str(r.get(key, ""))].append(r)
+        groups[str(getattr(r, key))].append(r)
     return dict(sorted(groups.items()))
 
 
-def _by(rows: list[dict], key: str, controllers: list[str], pairs) -> dict[str, Any]:
+def _by(rows: list[TrialRow], key: str, controllers: list[str], pairs) -> dict[str, Any]:
     return {g: block(rs, controllers, pairs) for g, rs in _groups(rows, key).items()}
 
 
@@ -77,39 +77,43 @@ def across_seeds(per_seed: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def _proposals(rows: list[dict]) -> dict[str, Any]:
-    seen: dict[tuple, dict] = {}
+def _proposals(rows: list[TrialRow]) -> dict[str, Any]:
+    seen: dict[tuple, TrialRow] = {}
     for r in rows:
-        seen.setdefault(row_key(r, 0), r)
+        seen.setdefault(r.key, r)
     trials = list(seen.values())
-    dists = sorted(r["top_to_object_m"] for r in trials if r.get("top_to_object_m") is not None)
+    dists = sorted(r.top_to_object_m for r in trials if r.top_to_object_m is not None)
     return {
         "top_within_3cm": sum(1 for d in dists if d <= 0.03),
         "top_to_object_median_m": dists[len(dists) // 2] if dists else None,
         "trials": len(trials),
-        "produced": sum(int(r.get("n_proposals") or 0) for r in trials),
-        "admitted_total": sum(int(r.get("n_admitted") or 0) for r in trials),
-        "trials_with_admitted": sum(int(bool(r.get("admitted"))) for r in trials),
-        "errors": sum(int(bool(r.get("error"))) for r in rows),
+        "produced": sum(int(r.n_proposals or 0) for r in trials),
+        "admitted_total": sum(int(r.n_admitted or 0) for r in trials),
+        "trials_with_admitted": sum(int(bool(r.admitted)) for r in trials),
+        "errors": sum(int(bool(r.error)) for r in rows),
         # draws no grasp can hold (2 mu F < m g) and admitted proposals the true geometry would have rejected
-        "unholdable": sum(1 for r in trials if r.get("admitted") and (r.get("draw") or {}).get("holdable") is False),
-        "truth_collisions": sum(1 for r in trials if r.get("admitted") and r.get("truth_screen") not in (None, "admitted")),
+        "unholdable": sum(1 for r in trials if r.admitted and (r.draw or {}).get("holdable") is False),
+        "truth_collisions": sum(1 for r in trials if r.admitted and r.truth_screen not in (None, "admitted")),
     }
 
 
-def _timing(rows: list[dict]) -> dict[str, Any]:
+def _timing(rows: list[TrialRow]) -> dict[str, Any]:
     """Measured cost: episodes, their summed wall time, and the wall-clock span of the appends."""
-    stamps = [r["finished_at"] for r in rows if r.get("finished_at")]
-    trial_walls = {row_key(r, 0): r["trial_wall_s"] for r in rows if r.get("trial_wall_s") is not None}
-    episodes = [r["wall_s"] for r in rows if r.get("wall_s") is not None]
+    stamps = [r.finished_at for r in rows if r.finished_at]
+    trial_walls = {r.key: r.trial_wall_s for r in rows if r.trial_wall_s is not None}
+    episodes = [r.wall_s for r in rows if r.wall_s is not None]
     return {"episodes": len(episodes), "episode_wall_s_total": sum(episodes),
             "episode_wall_s_mean": (sum(episodes) / len(episodes)) if episodes else None,
             "trial_wall_s_total": sum(trial_walls.values()),
             "appends_span_s": (max(stamps) - min(stamps)) if len(stamps) > 1 else None}
 
 
-def summarize(rows: list[dict], controllers: list[str], pairs: list[tuple[str, str]] | None = None) -> dict[str, Any]:
-    """The summary document: overall ``controllers`` / ``comparisons`` plus breakdowns under new keys."""
+def summarize(rows: Iterable[TrialRow | dict], controllers: list[str],
+              pairs: list[tuple[str, str]] | None = None) -> dict[str, Any]:
+    """The summary document: overall ``controllers`` / ``comparisons`` plus breakdowns under new keys.
+
+    ``rows`` are :class:`~.rows.TrialRow` s (stored JSON rows are read with ``TrialRow.from_json``)."""
+    rows = as_rows(rows)
     pairs = comparison_pairs(controllers) if pairs is None else pairs
     out = block(rows, controllers, pairs)
     out["per_generator"] = {g: {**block(rs, controllers, pairs), "per_occlusion": _by(rs, "occlusion", controllers, pairs),
@@ -119,7 +123,7 @@ def summarize(rows: list[dict], controllers: list[str], pairs: list[tuple[str, s
     out["per_class"] = _by(rows, "category", controllers, pairs)
     folds = _groups(rows, "fold")
     if set(folds) - {""}:
-        out["per_fold"] = {f: {**block(rs, controllers, pairs), "classes": sorted({r["category"] for r in rs})}
+        out["per_fold"] = {f: {**block(rs, controllers, pairs), "classes": sorted({r.category for r in rs})}
                            for f, rs in folds.items()}
     seeds = _groups(rows, "run_seed")
     if len(seeds) > 1:

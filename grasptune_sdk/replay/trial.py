@@ -16,6 +16,7 @@ from typing import Any
 from ..bench.config import EvalConfig
 from ..bench.plan import Trial
 from ..bench.results import ResultsStore
+from ..bench.rows import TrialRow
 from ..errors import InvalidInputError
 
 COMPARED = ("stable_hold", "reason", "phase", "refinement_steps", "final_close_trigger", "post_close_ready",
@@ -135,7 +136,8 @@ def replay_trial(run_dir: str | Path, key: str, out: str | Path, controller: str
     worker = worker or TrialWorker(run.config, str(Path(run_dir).resolve()))
     view = SceneView(worker.world, *scene_size) if video else None
     recorder = EpisodeRecorder(worker.world, every=every, render=video, view=view)
-    replayed = worker.run_trial(trial_of(row, run.config), [row["controller"]], recorded=row, observer=recorder)[0]
+    replayed = worker.run_trial(trial_of(row, run.config), [row["controller"]], recorded=TrialRow.from_json(row),
+                                observer=recorder)[0].to_json()
     rec = recorder.recording
     full_key = run.key(row)
     title = f"{full_key}  {row['controller']}  recorded: {'held' if row.get('stable_hold') else 'failed'}"

@@ -46,8 +46,8 @@ def test_hung_controller_is_recorded_and_the_trial_goes_on(tmp_path, monkeypatch
     monkeypatch.setattr(worker, "policy", lambda name, ckpt: HangingPolicy() if name == "scripted" else real_policy(name, ckpt))
     rows = worker.run_trial(Trial("oracle", "apple", 0.0, 0, 7), ["scripted", "raw"])
     hung, raw = rows
-    assert hung["error"] and "episode_timeout_s" in hung["reason"] and not hung["stable_hold"]
-    assert raw["stable_hold"] and not raw.get("error")
+    assert hung.error and "episode_timeout_s" in hung.reason and not hung.stable_hold
+    assert raw.stable_hold and not raw.error
     worker.world.close()
 
 

@@ -1,13 +1,17 @@
 """Failure modes from results rows."""
 
+import pytest
+
 from grasptune_sdk.bench.failures import failure_mode, per_class_failures
+from grasptune_sdk.bench.rows import TrialRow
+from grasptune_sdk.errors import InvalidInputError
 
 
 def row(**kw):
-    base = {"admitted": True, "stable_hold": False, "controller": "raw", "category": "apple",
+    base = {"generator": "oracle", "admitted": True, "stable_hold": False, "controller": "raw", "category": "apple",
             "post_close_ready": True, "reason": "dropped: object touches neither finger, 0.0 cm above rest",
             "object_rotation_deg": 3.0}
-    return {**base, **kw}
+    return TrialRow(**{**base, **kw})
 
 
 def test_modes():
@@ -24,3 +28,13 @@ def test_modes():
 def test_per_class_counts_one_controller():
     rows = [row(), row(object_rotation_deg=40.0), row(controller="scripted"), row(category="lemon", stable_hold=True)]
     assert per_class_failures(rows, "raw") == {"apple": {"slip": 1, "rotation": 1}}
+
+
+def test_stored_rows_are_read_typed_and_checked():
+    stored = {**row().to_json(), "schema": 1}
+    assert failure_mode(stored) == "slip"  # a JSON row from results.jsonl reads as the same TrialRow
+    assert TrialRow.from_json(stored) == row()
+    with pytest.raises(InvalidInputError, match="'stable_hlod'"):
+        TrialRow.from_json({**stored, "stable_hlod": True})
+    with pytest.raises(InvalidInputError, match="schema"):
+        TrialRow.from_json({**stored, "schema": 2})

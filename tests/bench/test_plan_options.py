@@ -102,7 +102,7 @@ def test_pending_skips_done_and_reuses_the_recorded_proposal(tmp_path):
     store.append([row(t2, "raw", admitted=False, error=True, reason="error in proposal: boom")])
     todo = {t.index: (missing, rec) for t, missing, rec in pending(cfg, store)}
     assert set(todo) == {1, 2}
-    assert todo[1][0] == ["scripted"] and todo[1][1]["proposal"] == prop and todo[1][1]["n_proposals"] == 4
+    assert todo[1][0] == ["scripted"] and todo[1][1].proposal == prop and todo[1][1].n_proposals == 4
     assert todo[2] == (["scripted"], None)  # the proposal step failed: ask the generator again
 
 

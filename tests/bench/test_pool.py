@@ -5,6 +5,7 @@ import signal
 
 from grasptune_sdk.bench import pool
 from grasptune_sdk.bench.plan import Trial
+from grasptune_sdk.bench.rows import TrialRow
 from grasptune_sdk.bench.runner import crash_rows
 
 
@@ -20,7 +21,7 @@ def fake_run(trial, controllers, recorded):
     if trial.category == "flaky" and not os.path.exists(marker):
         open(marker, "w").close()
         os.kill(os.getpid(), signal.SIGKILL)
-    return [{"category": trial.category, "trial": trial.index, "controller": c, "stable_hold": True, "pid": os.getpid()}
+    return [TrialRow(trial.generator, trial.category, c, trial=trial.index, stable_hold=True, reason=f"pid {os.getpid()}")
             for c in controllers]
 
 
@@ -36,25 +37,25 @@ def test_segfault_is_recorded_and_run_goes_on(tmp_path):
     pool.run_pool(tasks("apple", "crash", "pear"), 2, (str(tmp_path),), got.extend, logs.append, FNS)
     by_trial = {}
     for r in got:
-        by_trial.setdefault((r["category"], r["trial"]), []).append(r)
+        by_trial.setdefault((r.category, r.trial), []).append(r)
     assert set(by_trial) == {(c, i) for c in ("apple", "crash", "pear") for i in range(2)}
     assert all(len(rs) == 2 for rs in by_trial.values())  # every trial exactly once, both controllers
     for i in range(2):
         crashed = by_trial[("crash", i)]
-        assert all(r["error"] and "SIGSEGV" in r["reason"] and not r["stable_hold"] for r in crashed)
-    assert all(r["stable_hold"] for (c, _), rs in by_trial.items() if c != "crash" for r in rs)
+        assert all(r.error and "SIGSEGV" in r.reason and not r.stable_hold for r in crashed)
+    assert all(r.stable_hold for (c, _), rs in by_trial.items() if c != "crash" for r in rs)
     assert logs and "died" in logs[0]
 
 
 def test_transient_crash_is_rerun_once_and_succeeds(tmp_path):
     got = []
     pool.run_pool(tasks("flaky", "apple", n=1), 2, (str(tmp_path),), got.extend, lambda m: None, FNS)
-    assert sorted((r["category"], r["controller"]) for r in got) == [
+    assert sorted((r.category, r.controller) for r in got) == [
         ("apple", "raw"), ("apple", "scripted"), ("flaky", "raw"), ("flaky", "scripted")]
-    assert not any(r.get("error") for r in got)
+    assert not any(r.error for r in got)
 
 
 def test_in_process_runs_in_order(tmp_path):
     got = []
     pool.run_in_process(tasks("apple", n=3), (str(tmp_path),), got.extend, FNS)
-    assert [r["trial"] for r in got] == [0, 0, 1, 1, 2, 2] and {r["pid"] for r in got} == {os.getpid()}
+    assert [r.trial for r in got] == [0, 0, 1, 1, 2, 2] and {r.reason for r in got} == {f"pid {os.getpid()}"}

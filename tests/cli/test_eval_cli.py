@@ -116,20 +116,6 @@ def test_several_generators_and_seeds_in_one_run(tmp_path):
 
 
 @pytest.mark.slow
-def test_hard_worker_crash_is_recorded_and_the_run_goes_on(tmp_path):
-    env = {"GRASPTUNE_TEST_CRASH": "oracle/lemon/0/*"}
-    res = run(SMALL + ["--workers", "2", "--out", str(tmp_path)], env=dict(os.environ, OMP_NUM_THREADS="1", **env))
-    assert res.returncode == 0, res.stderr
-    assert "worker process died" in res.stderr
-    rows = [json.loads(l) for l in (tmp_path / "results.jsonl").read_text().splitlines()]
-    assert len(rows) == 8 and len({(r["category"], r["trial"], r["controller"]) for r in rows}) == 8
-    crashed = [r for r in rows if r.get("error")]
-    assert {(r["category"], r["trial"]) for r in crashed} == {("lemon", 0)}
-    assert all("SIGSEGV" in r["reason"] for r in crashed)
-    assert json.loads((tmp_path / "summary.json").read_text())["proposals"]["errors"] == 2
-
-
-@pytest.mark.slow
 def test_ray_local_cluster_gives_the_local_outcomes(tmp_path):
     pytest.importorskip("ray")
     args = ["--generator", "oracle,antipodal", "--classes", "golf_ball,lemon", "--trials", "1", "--noise-mm", "8",

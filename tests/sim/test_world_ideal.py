@@ -26,7 +26,7 @@ def test_ideal_world_reproduces_the_landed_rows(tmp_path):
     for (category, seed, index), expected in by_trial.items():
         trial = Trial(generator="oracle", category=category, occlusion=0.4, seed=seed, index=index,
                       run_seed=expected[0]["run_seed"], fold=expected[0]["fold"])
-        got = {r["controller"]: r for r in worker.run_trial(trial, ["raw", "scripted"])}
+        got = {r.controller: r.to_json() for r in worker.run_trial(trial, ["raw", "scripted"])}
         for want in expected:
             for f in FIELDS:
                 assert got[want["controller"]].get(f) == want.get(f), (category, want["controller"], f)
