@@ -20,8 +20,10 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
+from grasptune_sdk.bank import select  # noqa: E402
 from grasptune_sdk.bench.plan import episode_seed  # noqa: E402
 from grasptune_sdk.errors import NoGraspError  # noqa: E402
+from grasptune_sdk.execution import ExecutionTiming  # noqa: E402
 from grasptune_sdk.geometry import invert  # noqa: E402
 from grasptune_sdk.plugins import build_registry  # noqa: E402
 from grasptune_sdk.sim import EpisodeSpec, SimWorld  # noqa: E402
@@ -40,10 +42,8 @@ def grasp_error(ref: np.ndarray, T: np.ndarray) -> tuple[float, float, float, fl
 
 
 def top_admitted(world, source, scene, seed):
-    for p in source.propose_sim(world, scene, np.random.default_rng(seed)):
-        if world.screen(p).admitted:
-            return p
-    return None
+    """The proposal the bench would execute: the proposal bank's first admitted one (None when none is)."""
+    return select(source.propose_sim(world, scene, np.random.default_rng(seed)), world.screener(ExecutionTiming())).best
 
 
 def main() -> None:
