@@ -46,6 +46,14 @@ class _Abort(Exception):
     pass
 
 
+def _require(component, protocol: str, attributes: tuple[str, ...]) -> None:
+    """A clear error for a backend that lacks an attribute its protocol declares (grasptune_sdk.protocols)."""
+    missing = [a for a in attributes if not hasattr(component, a)]
+    if missing:
+        raise InvalidInputError(type(component).__name__, f"no {missing[0]!r}",
+                                f"a {protocol} declaring {', '.join(attributes)} (grasptune_sdk.protocols)")
+
+
 class Refiner:
     """Executes grasp proposals on ``arm`` with ``tactile`` maps, ``camera`` depth and a ``policy``.
 
@@ -63,6 +71,8 @@ class Refiner:
                  tare_frames: int = 4) -> None:
         if not (0.0 < float(grip_force_n) <= 200.0):
             raise InvalidInputError("grip_force_n", grip_force_n, "(0, 200] newtons")
+        _require(arm, "ArmBackend", ("control_period_s", "gripper_spec", "scripted_speed_m_s"))
+        _require(tactile, "TactileBackend", ("area_threshold_m",))
         self.arm, self.tactile, self.policy, self.camera = arm, tactile, policy, camera
         self.grip_force_n = float(grip_force_n)
         self.closure_cfg = (closure or ClosureConfig()).for_period(arm.control_period_s)

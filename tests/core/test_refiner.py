@@ -166,3 +166,15 @@ def test_refinement_starts_from_a_finger_the_approach_wedged_open():
         while not r.done:
             r.step()
         r.finish()
+
+
+def test_a_backend_missing_a_declared_attribute_is_refused_by_name(world):
+    class OldTactile:
+        name = "old"
+        grid_shape = (100, 175)
+
+        def read(self):
+            return world.tactile.read()
+
+    with pytest.raises(InvalidInputError, match="area_threshold_m"):
+        Refiner(world.arm, OldTactile(), RawController())
