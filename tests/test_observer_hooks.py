@@ -128,3 +128,27 @@ def test_a_raising_observer_cannot_break_an_episode(world, caplog):
     assert [(h, e) for _, h, e in broken.failures] == [("grasptune_tick", "ValueError('tick bug')"),
                                                        ("grasptune_step", "RuntimeError('observer bug')")]
     assert "observer bug" in caplog.text
+
+
+def test_collect_and_the_rl_env_report_to_observer_plugins(tmp_path, monkeypatch, world):
+    from grasptune_sdk.collect import CollectConfig, collect
+    from grasptune_sdk.refine_env import RefineEnv
+
+    for path in reversed(example_paths(tmp_path)):
+        monkeypatch.syspath_prepend(path)
+    log = tmp_path / "events.jsonl"
+    monkeypatch.setenv("GRASPTUNE_EXAMPLE_LOG", str(log))
+    (report,) = collect(CollectConfig(classes=("lemon",), per_class=1, tactile_shape=(100, 175), world="ideal"),
+                        tmp_path / "demos")
+    attempts = [json.loads(l) for l in (tmp_path / "demos" / "attempts" / "lemon.jsonl").read_text().splitlines()]
+    eps = episodes(log)
+    assert len(eps) == report.attempts == len(attempts) >= 1
+    assert [sum(e["event"] == "step" for e in ep) for ep in eps] == [a["n_steps"] for a in attempts]
+    log.unlink()
+    env = RefineEnv(world, ("lemon",), seed=0)
+    obs, n = env.reset(), 0
+    while obs is not None:
+        obs, _, _ = env.step(np.zeros(4))
+        n += 1
+    (ep,) = episodes(log)
+    assert ep[0]["policy"] == "external" and ep[-1]["refinement_steps"] == n == sum(e["event"] == "step" for e in ep)
