@@ -12,7 +12,7 @@ import typer
 
 from grasptune_sdk.collect import RECIPE_GENERATORS
 from grasptune_sdk.errors import InvalidInputError
-from grasptune_sdk.learn.recipe import StageJob, collect_demos, run_stage
+from grasptune_sdk.learn.recipe import StageJob, collect_demos, probe_line, run_stage
 
 from . import options as opt
 from .output import user_errors
@@ -42,6 +42,9 @@ def train(
     tactile: str = typer.Option("sim-indentation", help="Simulated tactile backend for collection and PPO."),
     weights: Optional[str] = typer.Option(None, help="Generator weights for the demonstrations' generators."),
     install: bool = typer.Option(False, help="Copy the final policy to the package's shipped default."),
+    stage3_recipe: str = typer.Option("relabel", help="Stage III PPO recipe: relabel (annealed anchor, value "
+                                      "warm-up, DAgger relabelling by the scripted teacher) or anchored (v4's "
+                                      "fixed anchor)."),
 ) -> None:
     """Train GraspTune: Stage I encoder, Stage II diffusion, Stage III distillation and PPO in closed loop."""
     from grasptune_sdk.bench.categories import available_categories
@@ -52,6 +55,10 @@ def train(
         stages = _parse_stage(stage)
         if preset not in PRESETS:
             raise InvalidInputError("preset", preset, " | ".join(PRESETS))
+        from grasptune_sdk.learn.stage3 import RECIPES
+
+        if stage3_recipe not in RECIPES:
+            raise InvalidInputError("stage3-recipe", stage3_recipe, " | ".join(RECIPES))
         if ablation is not None and ablation not in ABLATIONS:
             raise InvalidInputError("ablation", ablation, ", ".join(ABLATIONS))
         excluded = tuple(c.strip() for c in exclude_classes.split(",") if c.strip())
@@ -70,10 +77,14 @@ def train(
                 typer.echo(f"demonstrations: {sum(r.kept for r in reports)} trajectories, "
                            f"{sum(r.records for r in reports)} records", err=True)
             else:
-                run_stage(StageJob(s, data, out, preset, seed, ablation, excluded, shape, backend))
+                report3 = run_stage(StageJob(s, data, out, preset, seed, ablation, excluded, shape, backend,
+                                             stage3_recipe))
+                if report3 is not None:
+                    typer.echo(probe_line(report3), err=True)
             timings[s] = time.time() - t0
             typer.echo(f"stage {s}: {timings[s]:.0f} s", err=True)
         report = {"stages": stages, "wall_s": timings, "preset": preset, "seed": seed, "ablation": ablation,
+                  "stage3_recipe": stage3_recipe,
                   "demo_generators": list(generators),
                   "exclude_classes": list(excluded), "data": str(data)}
         (out / "train_report.json").write_text(json.dumps(report, indent=2))

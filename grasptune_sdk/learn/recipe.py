@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import argparse
 import shutil
-from dataclasses import dataclass, replace
+import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 STAGES = ("1", "2", "3")
@@ -29,6 +30,7 @@ class StageJob:
     exclude_classes: tuple[str, ...] = ()
     tactile_shape: tuple[int, int] = (200, 350)
     tactile: str = "sim-indentation"
+    stage3_recipe: str = "relabel"  # grasptune_sdk.learn.stage3.RECIPES
 
 
 def collect_demos(data: Path, preset: str, seed: int, workers: int, tactile_shape: tuple[int, int],
@@ -42,23 +44,22 @@ def collect_demos(data: Path, preset: str, seed: int, workers: int, tactile_shap
     return collect(cfg, data, workers=workers)
 
 
-def run_stage(job: StageJob) -> None:
-    """Run one stage into ``job.out`` (Stage III leaves the final ``policy.pt``)."""
+def run_stage(job: StageJob):
+    """Run one stage into ``job.out`` (Stage III leaves the final ``policy.pt``); returns Stage III's
+    :class:`~grasptune_sdk.learn.stage3.Stage3Report` when PPO ran, else None."""
     from .train import train_stage
 
     if job.stage in ("1", "2"):
         train_stage(int(job.stage), job.data, job.out, preset=job.preset, seed=job.seed, ablation=job.ablation,
                     exclude_classes=job.exclude_classes)
-        return
-    _stage3(job)
+        return None
+    return _stage3(job)
 
 
-def _stage3(job: StageJob) -> None:
+def _stage3(job: StageJob):
     from ..bench.categories import available_categories
-    from ..refine_env import RefineEnv
-    from ..sim import SimWorld
     from .ablations import get_ablation
-    from .ppo import PPOConfig, PPOTrainer
+    from .stage3 import run_stage3
     from .train import train_stage
     from .trainutil import get_budget
 
@@ -69,24 +70,29 @@ def _stage3(job: StageJob) -> None:
     ab = get_ablation(job.ablation)
     if not ab.adapt or budget.ppo_steps <= 0:
         shutil.copy(warm, job.out / "policy.pt")
-        return
+        return None
     classes = tuple(c for c in available_categories(None) if c not in job.exclude_classes)
-    world = SimWorld(tactile_shape=job.tactile_shape)
-    cfg = PPOConfig(total_steps=budget.ppo_steps, n_steps=min(2048, budget.ppo_steps), seed=job.seed)
-    if ab.warm_start == "none":  # no-pretraining: nothing learnt to stay near, so PPO runs unanchored
-        cfg = replace(cfg, anchor_coef=0.0)
-    try:
-        result = PPOTrainer(warm, lambda: RefineEnv(world, classes, seed=job.seed, tactile=job.tactile), cfg).train(job.out)
-    finally:
-        world.close()
-    shutil.copy(result.checkpoint, job.out / "policy.pt")
+    # no-pretraining: nothing learnt to stay near, so PPO runs unanchored
+    report = run_stage3(warm, job.out, classes, budget.ppo_steps, seed=job.seed, tactile_shape=job.tactile_shape,
+                        recipe=job.stage3_recipe, anchored=ab.warm_start != "none",
+                        probe_episodes=8 if job.preset == "smoke" else 60, tactile=job.tactile)
+    shutil.copy(report.ppo.checkpoint, job.out / "policy.pt")
+    return report
+
+
+def probe_line(report) -> str:
+    """One line on Stage III's probe: warm start vs final policy on hard-world training scenes."""
+    d = report.to_json()
+    return (f"Stage III probe (hard world, training scenes): warm start {d['warm_start']['successes']}/"
+            f"{d['warm_start']['n']}, final {d['final']['successes']}/{d['final']['n']} "
+            f"({d['final_minus_warm']['diff'] * 100:+.1f} points)")
 
 
 def stage_args(job: StageJob) -> list[str]:
     """The command-line arguments of :func:`main` for ``job`` (what the protocols' child processes get)."""
     args = ["--stage", job.stage, "--data", str(job.data), "--out", str(job.out), "--preset", job.preset,
             "--seed", str(job.seed), "--tactile-res", f"{job.tactile_shape[0]}x{job.tactile_shape[1]}",
-            "--tactile", job.tactile]
+            "--tactile", job.tactile, "--stage3-recipe", job.stage3_recipe]
     if job.exclude_classes:
         args += ["--exclude-classes", ",".join(job.exclude_classes)]
     if job.ablation:
@@ -106,11 +112,15 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--exclude-classes", default="")
     p.add_argument("--tactile-res", default="200x350")
     p.add_argument("--tactile", default="sim-indentation")
+    p.add_argument("--stage3-recipe", default="relabel")
     a = p.parse_args(argv)
     rows, cols = (int(v) for v in a.tactile_res.split("x"))
     a.out.mkdir(parents=True, exist_ok=True)
-    run_stage(StageJob(a.stage, a.data, a.out, a.preset, a.seed, a.ablation,
-                       tuple(c for c in a.exclude_classes.split(",") if c), (rows, cols), a.tactile))
+    report = run_stage(StageJob(a.stage, a.data, a.out, a.preset, a.seed, a.ablation,
+                                tuple(c for c in a.exclude_classes.split(",") if c), (rows, cols), a.tactile,
+                                a.stage3_recipe))
+    if report is not None:
+        print(probe_line(report), file=sys.stderr)
 
 
 if __name__ == "__main__":
