@@ -1,8 +1,11 @@
 """Compare two runs' results.jsonl row for row: the outcome fields of every (trial, controller) both have.
 
     python benchmarks/compare_rows.py runs/before runs/after
+    python benchmarks/compare_rows.py --all runs/before runs/after
 
-Prints how many rows match and every difference; exits 1 if any outcome differs or a row is missing.
+``--all`` compares every field of the rows read as TrialRows (a field a row does not store takes its default,
+so rows from before the schema compare with rows after it), except the timing fields. Prints how many rows
+match and every difference; exits 1 if any compared field differs or a row is missing.
 """
 
 from __future__ import annotations
@@ -16,25 +19,34 @@ OUTCOME = ("admitted", "stable_hold", "reason", "phase", "refinement_steps", "fi
            "post_close_ready", "final_residual", "proposal", "n_proposals", "n_admitted")
 
 
-def load(run_dir: Path) -> dict[tuple, dict]:
+TIMING = ("wall_s", "trial_wall_s", "finished_at")
+
+
+def load(run_dir: Path, typed: bool = False) -> dict[tuple, dict]:
     rows = {}
     for line in (run_dir / "results.jsonl").read_text().splitlines():
         if line.strip():
             r = json.loads(line)
+            if typed:
+                from grasptune_sdk.bench.rows import TrialRow
+
+                r = {k: v for k, v in TrialRow.from_json(r).to_json().items() if k not in TIMING}
             rows[tuple(r.get(k) for k in KEY)] = r
     return rows
 
 
-def main(a: str, b: str) -> int:
-    ra, rb = load(Path(a)), load(Path(b))
+def main(a: str, b: str, every_field: bool = False) -> int:
+    ra, rb = load(Path(a), every_field), load(Path(b), every_field)
+    fields = sorted({f for r in [*ra.values(), *rb.values()] for f in r}) if every_field else OUTCOME
     missing = sorted(set(ra) ^ set(rb), key=str)
     diffs = []
     for key in sorted(set(ra) & set(rb), key=str):
-        for field in OUTCOME:
+        for field in fields:
             if ra[key].get(field) != rb[key].get(field):
                 diffs.append((key, field, ra[key].get(field), rb[key].get(field)))
     same = len(set(ra) & set(rb)) - len({d[0] for d in diffs})
-    print(f"{a}: {len(ra)} rows; {b}: {len(rb)} rows; {same} identical on {', '.join(OUTCOME)}")
+    what = f"every field except {', '.join(TIMING)}" if every_field else ", ".join(OUTCOME)
+    print(f"{a}: {len(ra)} rows; {b}: {len(rb)} rows; {same} identical on {what}")
     for key in missing:
         print(f"  only in one run: {key}")
     for key, field, va, vb in diffs:
@@ -43,6 +55,7 @@ def main(a: str, b: str) -> int:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 3:
+    args = [a for a in sys.argv[1:] if a != "--all"]
+    if len(args) != 2:
         sys.exit(__doc__)
-    sys.exit(main(sys.argv[1], sys.argv[2]))
+    sys.exit(main(args[0], args[1], every_field="--all" in sys.argv[1:]))
