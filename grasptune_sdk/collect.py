@@ -21,8 +21,11 @@ from pathlib import Path
 
 import numpy as np
 
+from .bank import select
 from .bench.plan import training_seed
+from .component_options import field_names
 from .errors import InvalidInputError
+from .execution import ExecutionTiming
 
 
 RECIPE_GENERATORS: tuple[str, ...] = ("oracle", "vgn")
@@ -49,6 +52,8 @@ class CollectConfig:
     max_attempts_per_class: int = 400
     generators: tuple[str, ...] = ("oracle",)
     world: str = "realistic"  # the simulated world demonstrations are collected in (grasptune_sdk.world_config)
+    tactile: str = "sim-indentation"  # the simulated tactile backend (a registered 'tactile' component)
+    weights: str | None = None  # generator weights (file or models folder), offered as option 'weights'
 
     def __post_init__(self) -> None:
         if self.per_class < 1:
@@ -62,6 +67,9 @@ class CollectConfig:
         d = asdict(self)
         d["classes"], d["tactile_shape"] = list(self.classes), list(self.tactile_shape)
         d["generators"] = list(self.generators)
+        for key, default in (("tactile", "sim-indentation"), ("weights", None)):
+            if d[key] == default:  # stores collected before these options keep their manifest
+                del d[key]
         return d
 
     @classmethod
@@ -106,26 +114,44 @@ def oracle_error(seed: int, mm_max: float, deg_max: float) -> tuple[float, float
 
 
 class ProposalSource:
-    """Proposals for demonstrations: the perturbed oracle, or a registered generator's top admitted grasp."""
+    """Proposals for demonstrations: a registered generator's top admitted grasp, else the perturbed oracle.
 
-    def __init__(self, classes: tuple[str, ...]) -> None:
+    Every generator, the oracle included, is built by :meth:`~grasptune_sdk.plugins.Registry.make` and screened
+    by the proposal bank (:func:`grasptune_sdk.bank.select`) with the executing Refiner's ``timing``. The oracle's
+    own noise is the attempt's (``noise_mm``, ``noise_deg``), so it is built per attempt; ``options`` are the
+    other generators' (e.g. ``{"vgn": {"weights": ...}}``).
+    """
+
+    def __init__(self, classes: tuple[str, ...], options: dict[str, dict] | None = None,
+                 timing: ExecutionTiming | None = None, registry=None) -> None:
         self.classes = classes
+        self.options = dict(options or {})
+        self.timing = timing or ExecutionTiming()
+        self._registry = registry
         self._generators: dict = {}
 
-    def _generator(self, name: str):
-        if name not in self._generators:
-            from .bench.config import EvalConfig
-            from .bench.runner import build_component
+    @property
+    def registry(self):
+        if self._registry is None:
             from .plugins import build_registry
 
-            config = EvalConfig(generators=(name,), classes=self.classes)
-            self._generators[name] = build_component(build_registry(), "proposal", name, config)
+            self._registry = build_registry()
+        return self._registry
+
+    def _generator(self, name: str, noise_mm: float, noise_deg: float):
+        noise = {k: v for k, v in (("noise_mm", noise_mm), ("noise_deg", noise_deg))
+                 if k in field_names(self.registry.options("proposal", name))}
+        if noise:  # a generator whose error is the attempt's own (the oracle): built for this attempt
+            return self.registry.make("proposal", name, {**self.options.get(name, {}), **noise})
+        if name not in self._generators:
+            self._generators[name] = self.registry.make("proposal", name, self.options.get(name, {}))
         return self._generators[name]
 
     def propose(self, world, name: str, category: str, seed: int, noise_mm: float, noise_deg: float,
                 occlusion: float = 0.0):
         """(proposal, source label) for the scene ``(category, seed)`` with the nominal ``occlusion``
-        (fraction of the silhouette in proposal view 0); the world is left reset to it.
+        (fraction of the silhouette in proposal view 0); the world is left reset to it. When ``name`` admits
+        nothing, the perturbed oracle is executed anyway, labelled ``oracle-fallback``.
 
         ``(None, "no-grasp")`` when the generator admits nothing and the oracle has no grasp that fits the
         gripper either (the softball is wider than the 2F-85 opens at its equator).
@@ -134,22 +160,23 @@ class ProposalSource:
         from .sim import EpisodeSpec
 
         scene = world.reset(EpisodeSpec(category=category, seed=seed, occlusion=occlusion))
-        if name != "oracle":
-            for p in self._generator(name).propose_sim(world, scene, np.random.default_rng(seed)):
-                if world.screen(p).admitted:
-                    return p, name
-            name = "oracle-fallback"
+        generator = self._generator(name, noise_mm, noise_deg)
+        picked = select(generator.propose_sim(world, scene, np.random.default_rng(seed)), world.screener(self.timing))
+        if picked.best is not None:
+            return picked.best, name
         try:
-            return world.oracle_proposal(noise_mm, noise_deg, rng=np.random.default_rng(seed)), name
+            return world.oracle_proposal(noise_mm, noise_deg, rng=np.random.default_rng(seed)), "oracle-fallback"
         except NoGraspError:
             return None, "no-grasp"
 
 
-def run_demo(world, policy, category: str, seed: int, noise_mm: float, noise_deg: float, proposal=None):
+def run_demo(world, policy, category: str, seed: int, noise_mm: float, noise_deg: float, proposal=None,
+             tactile=None, observers=None):
     """One scripted episode through the Refiner's stepwise API; returns (steps, outcome).
 
     ``proposal`` (default: the oracle perturbed by ``noise_mm`` / ``noise_deg``) is executed on a freshly
-    reset scene ``(category, seed)`` with that scene's grip force.
+    reset scene ``(category, seed)`` with that scene's grip force, read through ``tactile`` (default: the
+    world's ``sim-indentation``) and reported to ``observers`` (default: the entry points' observer hooks).
     """
     from .refiner import Refiner
     from .sim import EpisodeSpec
@@ -157,8 +184,8 @@ def run_demo(world, policy, category: str, seed: int, noise_mm: float, noise_deg
     scene = world.reset(EpisodeSpec(category=category, seed=seed, occlusion=0.0))
     if proposal is None:
         proposal = world.oracle_proposal(noise_mm, noise_deg, rng=np.random.default_rng(seed))
-    refiner = Refiner(world.arm, world.tactile, policy, world.camera, grip_force_n=scene.grip_force_n,
-                      judge=world.judge_hold)
+    refiner = Refiner(world.arm, tactile if tactile is not None else world.tactile, policy, world.camera,
+                      grip_force_n=scene.grip_force_n, judge=world.judge_hold, observers=observers)
     steps = []
     obs = refiner.begin(proposal)
     while not refiner.done:
@@ -172,6 +199,8 @@ def collect_class(config_json: dict, category: str, out_dir: str) -> ClassReport
     """Collect one class until ``per_class`` episodes are kept (resuming from its attempts log)."""
     from .controllers import ScriptedController
     from .learn.dataset import EpisodeWriter
+    from .observers import Observers
+    from .plugins import build_registry
     from .sim import SimWorld
 
     cfg = CollectConfig.from_json(config_json)
@@ -183,11 +212,16 @@ def collect_class(config_json: dict, category: str, out_dir: str) -> ClassReport
     kept = sum(1 for t in tried if t["kept"] and t["episode_id"] in done_ids)
     records = sum(t.get("n_steps", 0) for t in tried if t["kept"] and t["episode_id"] in done_ids)
     attempt = max((t["attempt"] for t in tried), default=-1) + 1
-    policy = ScriptedController()
-    source = ProposalSource(cfg.classes)
+    registry = build_registry()
+    policy = registry.make("policy", ScriptedController.name)
+    options = {g: {"weights": cfg.weights} for g in cfg.generators
+               if cfg.weights and "weights" in field_names(registry.options("proposal", g))}
+    source = ProposalSource(cfg.classes, options, registry=registry)
+    observers = Observers(registry.plugin_manager)
     no_grasp = sum(1 for t in tried if t.get("source") == "no-grasp")
     with SimWorld(tactile_shape=cfg.tactile_shape, objects_dir=cfg.objects_dir, grip_force_n=cfg.grip_force_n,
                   world=cfg.world) as world:
+        tactile = registry.make("tactile", cfg.tactile, world=world)
         # a class the sources can rarely propose for (the softball in the 85 mm gripper) is given up early
         while (kept < cfg.per_class and attempt < cfg.max_attempts_per_class
                and not (no_grasp >= MAX_NO_GRASP and no_grasp >= NO_GRASP_SHARE * attempt)):
@@ -199,7 +233,8 @@ def collect_class(config_json: dict, category: str, out_dir: str) -> ClassReport
                 steps, reason, ok = [], "no proposal fits the gripper", False
                 no_grasp += 1
             else:
-                steps, outcome = run_demo(world, policy, category, seed, noise_mm, noise_deg, proposal)
+                steps, outcome = run_demo(world, policy, category, seed, noise_mm, noise_deg, proposal, tactile,
+                                          observers)
                 ok = bool(outcome.stable_hold and outcome.post_close_ready and steps)
                 reason = outcome.reason
             episode_id = f"{category}-{attempt:04d}"

@@ -11,7 +11,6 @@ caller, which appends them durably. The same :class:`TrialWorker` serves local p
 from __future__ import annotations
 
 import contextlib
-import fnmatch
 import os
 import signal
 import threading
@@ -22,22 +21,20 @@ from typing import Any
 
 import numpy as np
 
-from ..plugins import build_registry
+from ..bank import select
+from ..execution import ExecutionTiming
+from ..observers import Observers
+from ..plugins import build_registry, get_plugin_manager
 from ..refiner import Refiner
 from ..types import GraspProposal, Outcome
+from .components import generator_options, policy_options
 from .config import EvalConfig
 from .plan import Trial, bind
+from .rows import TrialRow
 
 _WORKER: "TrialWorker | None" = None  # one per local worker process
 PROPOSAL_INFO = ("n_proposals", "n_admitted", "top_to_object_m", "occlusion_achieved", "screen_reason", "draw",
                  "truth_screen")
-
-
-def build_component(registry, kind: str, name: str, config: EvalConfig):
-    """Instantiate a component, passing the run's options to those that take them (``from_eval_config``)."""
-    cls = registry.get(kind, name)
-    factory = getattr(cls, "from_eval_config", None)
-    return factory(config) if factory else cls()
 
 
 class TrialWorker:
@@ -47,28 +44,26 @@ class TrialWorker:
         from ..sim import SimWorld  # imported here: MuJoCo and EGL start only in workers
 
         self.config, self.run_dir = config, Path(run_dir)
-        self.registry = build_registry()
+        pm = get_plugin_manager()
+        self.registry = build_registry(pm)
+        self.observers = Observers(pm)  # every episode reports to the plugins' observer hooks
         self.world = SimWorld(tactile_shape=tuple(config.tactile_shape), objects_dir=config.objects_dir,
                               grip_force_n=config.grip_force_n, world=config.world, views=config.views)
+        self.tactile = self.registry.make("tactile", config.tactile, world=self.world)
+        self.timing = ExecutionTiming()  # the Refiner's timing; the screen checks the poses it executes
         self._sources: dict[str, Any] = {}
         self._policies: dict[tuple[str, str | None], Any] = {}
 
     def source(self, generator: str):
         if generator not in self._sources:
-            self._sources[generator] = build_component(self.registry, "proposal", generator, self.config)
+            self._sources[generator] = self.registry.make(
+                "proposal", generator, generator_options(self.registry, self.config, generator))
         return self._sources[generator]
 
     def policy(self, name: str, checkpoint: str | None):
         key = (name, checkpoint)
         if key not in self._policies:
-            cls = self.registry.get("policy", name)
-            if checkpoint is not None and not hasattr(cls, "from_eval_config"):
-                # a learned policy without the eval hook takes its checkpoint as first argument
-                # (GraspTunePolicy(checkpoint_path)); never fall back to a default checkpoint silently
-                self._policies[key] = cls(checkpoint)
-            else:
-                self._policies[key] = build_component(self.registry, "policy", name,
-                                                      self.config.with_checkpoint(checkpoint))
+            self._policies[key] = self.registry.make("policy", name, policy_options(self.registry, name, checkpoint))
         return self._policies[key]
 
     def propose(self, trial: Trial) -> tuple[GraspProposal | None, dict[str, Any]]:
@@ -76,74 +71,65 @@ class TrialWorker:
 
         scene = self.world.reset(EpisodeSpec(category=trial.category, seed=trial.seed, occlusion=trial.occlusion))
         rng = np.random.default_rng(trial.seed)
-        proposals = list(self.source(trial.generator).propose_sim(self.world, scene, rng))
-        admitted, reasons, n_admitted = None, [], 0
-        for p in proposals:
-            verdict = self.world.screen(p)
-            if verdict.admitted:
-                n_admitted += 1
-                admitted = admitted or p
-            else:
-                reasons.append(verdict.reason)
+        picked = select(self.source(trial.generator).propose_sim(self.world, scene, rng),
+                        self.world.screener(self.timing))
+        admitted = picked.best
         surface = self.world.object_points_base()
         info = {
-            "n_proposals": len(proposals), "n_admitted": n_admitted,
+            "n_proposals": picked.n, "n_admitted": picked.n_admitted,
             "top_to_object_m": _box_distance(admitted.pose[:3, 3], surface) if admitted is not None else None,
             "occlusion_achieved": float(getattr(scene, "occlusion_achieved", float("nan"))),
-            "screen_reason": reasons[0] if (reasons and admitted is None) else "",
+            "screen_reason": picked.rejection,
             "draw": self.world.physics.to_json(),
             # what the true geometry says of the admitted proposal (the screen itself saw only the camera's cloud)
-            "truth_screen": self.world.screen_truth(admitted).reason if admitted is not None else None,
+            "truth_screen": self.world.screen_truth(admitted, timing=self.timing).reason if admitted is not None else None,
         }
         return admitted, info
 
-    def execute(self, trial: Trial, policy, proposal: GraspProposal, hooks=None) -> Outcome:
-        """One episode of ``trial`` on a freshly reset world; ``hooks`` observes the Refiner (replays record so)."""
+    def execute(self, trial: Trial, policy, proposal: GraspProposal, observer=None) -> Outcome:
+        """One episode of ``trial`` on a freshly reset world, reported to the plugins' observer hooks and to
+        ``observer`` (an object with ``@hookimpl`` methods, e.g. a replay recorder) when given."""
         from ..sim import EpisodeSpec
 
         scene = self.world.reset(EpisodeSpec(category=trial.category, seed=trial.seed, occlusion=trial.occlusion))
-        refiner = Refiner(self.world.arm, self.world.tactile, policy, self.world.camera,
-                          grip_force_n=scene.grip_force_n, judge=self.world.judge_hold, hooks=hooks)
-        return refiner.execute(proposal)
+        refiner = Refiner(self.world.arm, self.tactile, policy, self.world.camera,
+                          grip_force_n=scene.grip_force_n, judge=self.world.judge_hold, timing=self.timing,
+                          observers=self.observers)
+        with self.observers.attached(observer):
+            return refiner.execute(proposal)
 
-    def run_trial(self, trial: Trial, controllers: list[str], recorded: dict | None = None,
-                  hooks=None) -> list[dict[str, Any]]:
+    def run_trial(self, trial: Trial, controllers: list[str], recorded: TrialRow | None = None,
+                  observer=None) -> list[TrialRow]:
         """Run ``controllers`` on one trial; never raises (errors become rows with ``error: true``).
 
-        ``hooks`` (an observer of the Refiner, e.g. a replay recorder) is attached to every episode."""
+        ``observer`` (an extra observer plugin, e.g. a replay recorder) is attached to every episode."""
         t0 = time.perf_counter()
         try:
             proposal, info = self._proposal(trial, recorded)
         except Exception as exc:  # a generator crash fails this trial only
-            return [{**base_row(trial, c), "admitted": False, "stable_hold": False, "error": True,
-                     "reason": f"error in proposal: {exc!r}", "traceback": traceback.format_exc(limit=5)}
-                    for c in controllers]
+            return [base_row(trial, c).replace(error=True, reason=f"error in proposal: {exc!r}",
+                                               traceback=traceback.format_exc(limit=5)) for c in controllers]
         bindings = bind(self.config, self.run_dir, trial.fold, trial.run_seed)
-        rows = [self._execute_row(trial, bindings[c], proposal, info, hooks) for c in controllers]
-        for r in rows:
-            r["trial_wall_s"] = time.perf_counter() - t0
-        return rows
+        rows = [self._execute_row(trial, bindings[c], proposal, info, observer) for c in controllers]
+        return [r.replace(trial_wall_s=time.perf_counter() - t0) for r in rows]
 
-    def _proposal(self, trial: Trial, recorded: dict | None) -> tuple[GraspProposal | None, dict[str, Any]]:
+    def _proposal(self, trial: Trial, recorded: TrialRow | None) -> tuple[GraspProposal | None, dict[str, Any]]:
         if recorded is None:
             return self.propose(trial)
-        info = {k: recorded.get(k) for k in PROPOSAL_INFO}
-        proposal = recorded.get("proposal")
-        return (GraspProposal(**proposal) if proposal else None), info
+        info = {k: getattr(recorded, k) for k in PROPOSAL_INFO}
+        return (GraspProposal(**recorded.proposal) if recorded.proposal else None), info
 
     def _execute_row(self, trial: Trial, binding, proposal: GraspProposal | None, info: dict,
-                     hooks=None) -> dict[str, Any]:
-        row = {**base_row(trial, binding.label), **info, "admitted": proposal is not None}
-        if binding.checkpoint:
-            row["checkpoint"] = binding.checkpoint
+                     observer=None) -> TrialRow:
+        row: dict[str, Any] = {**info, "admitted": proposal is not None, "checkpoint": binding.checkpoint or None}
         if proposal is None:
             row.update(stable_hold=False, reason=f"no admitted proposal ({info['screen_reason'] or 'none produced'})")
-            return row
+            return base_row(trial, binding.label).replace(**row)
         row["proposal"] = proposal.to_json()
         t1 = time.perf_counter()
         try:
             with episode_deadline(self.config.episode_timeout_s):
-                out = self.execute(trial, self.policy(binding.policy, binding.checkpoint), proposal, hooks)
+                out = self.execute(trial, self.policy(binding.policy, binding.checkpoint), proposal, observer)
             row.update(stable_hold=out.stable_hold, reason=out.reason, phase=out.phase.value,
                        refinement_steps=out.refinement_steps, final_close_trigger=out.final_close_trigger,
                        post_close_ready=out.post_close_ready,
@@ -152,7 +138,7 @@ class TrialWorker:
         except Exception as exc:  # a controller crash (or a missing checkpoint) fails this episode only
             row.update(stable_hold=False, reason=f"error: {exc!r}", error=True, traceback=traceback.format_exc(limit=5))
         row["wall_s"] = time.perf_counter() - t1
-        return row
+        return base_row(trial, binding.label).replace(**row)
 
 
     def _final_object_state(self) -> dict[str, float]:
@@ -200,17 +186,15 @@ def _box_distance(point_m: np.ndarray, surface_m: np.ndarray) -> float:
     return float(np.linalg.norm(np.maximum(np.maximum(lo - point_m, 0.0), point_m - hi)))
 
 
-def base_row(trial: Trial, controller: str) -> dict[str, Any]:
-    """The identifying fields every row of a trial carries."""
-    return {"generator": trial.generator, "category": trial.category, "occlusion": trial.occlusion,
-            "seed": trial.seed, "trial": trial.index, "controller": controller, "run_seed": trial.run_seed,
-            "fold": trial.fold}
+def base_row(trial: Trial, controller: str) -> TrialRow:
+    """The identifying fields every row of a trial carries (not admitted, not held until said otherwise)."""
+    return TrialRow(generator=trial.generator, category=trial.category, occlusion=trial.occlusion, seed=trial.seed,
+                    trial=trial.index, controller=controller, run_seed=trial.run_seed, fold=trial.fold)
 
 
-def crash_rows(trial: Trial, controllers: list[str], reason: str) -> list[dict[str, Any]]:
+def crash_rows(trial: Trial, controllers: list[str], reason: str) -> list[TrialRow]:
     """Rows for a trial whose worker process died (segfault, kill): recorded as errors, never lost."""
-    return [{**base_row(trial, c), "admitted": False, "stable_hold": False, "error": True, "reason": reason}
-            for c in controllers]
+    return [base_row(trial, c).replace(error=True, reason=reason) for c in controllers]
 
 
 def init_worker(config_json: dict, run_dir: str) -> None:
@@ -221,16 +205,8 @@ def init_worker(config_json: dict, run_dir: str) -> None:
     _WORKER = TrialWorker(EvalConfig.from_json(config_json), run_dir)
 
 
-def run_trial(trial: Trial, controllers: list[str], recorded: dict | None = None) -> list[dict[str, Any]]:
-    """Entry point for pool workers: run one trial in this process's world."""
+def run_trial(trial: Trial, controllers: list[str], recorded: TrialRow | None = None) -> list[TrialRow]:
+    """Entry point for pool workers: run one trial in this process's world (tests inject their own through
+    :class:`~grasptune_sdk.bench.pool.WorkerFns`, e.g. one that crashes the worker on chosen trials)."""
     assert _WORKER is not None, "call init_worker first"
-    _maybe_crash_for_tests(trial)
     return _WORKER.run_trial(trial, controllers, recorded)
-
-
-def _maybe_crash_for_tests(trial: Trial) -> None:
-    """``GRASPTUNE_TEST_CRASH=generator/category/index/run_seed`` (fnmatch pattern) segfaults this worker on
-    the matching trials: how the crash-tolerance tests produce a real hard crash."""
-    pattern = os.environ.get("GRASPTUNE_TEST_CRASH")
-    if pattern and fnmatch.fnmatchcase(f"{trial.generator}/{trial.category}/{trial.index}/{trial.run_seed}", pattern):
-        os.kill(os.getpid(), signal.SIGSEGV)

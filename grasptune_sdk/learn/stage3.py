@@ -99,11 +99,11 @@ class _ScriptedTeacher:
         return np.asarray(self.controller.act(obs).action, dtype=np.float32)
 
 
-def _env(world, classes: tuple[str, ...], source: EpisodeSource, seed: int):
+def _env(world, classes: tuple[str, ...], source: EpisodeSource, seed: int, tactile: str = "sim-indentation"):
     from ..refine_env import RefineEnv
 
     return RefineEnv(world, classes, seed=seed, noise_mm_max=source.noise_mm_max,
-                     noise_deg_max=source.noise_deg_max, generator=source.generator)
+                     noise_deg_max=source.noise_deg_max, generator=source.generator, tactile=tactile)
 
 
 def probe(checkpoint: str | os.PathLike[str], world, classes: tuple[str, ...], n_episodes: int = PROBE_EPISODES,
@@ -134,10 +134,10 @@ def run_stage3(warm_checkpoint: str | os.PathLike[str], out_dir: str | os.PathLi
                total_steps: int, seed: int = 0, tactile_shape: tuple[int, int] = (200, 350),
                recipe: str = DEFAULT_RECIPE, anchored: bool = True, mix: tuple[EpisodeSource, ...] = DEFAULT_MIX,
                pattern: tuple[int, ...] = DEFAULT_PATTERN, probe_episodes: int = PROBE_EPISODES,
-               show_progress: bool = True) -> Stage3Report:
+               show_progress: bool = True, tactile: str = "sim-indentation") -> Stage3Report:
     """PPO from ``warm_checkpoint`` on the episode mix; writes ``stage3.pt``, the CSV / PNG learning record
     and ``stage3_report.json`` into ``out_dir``. ``anchored=False`` drops the KL anchor (the no-pretraining
-    ablation has nothing to stay near)."""
+    ablation has nothing to stay near). ``tactile`` names the simulated tactile backend the PPO episodes read."""
     from ..sim import SimWorld
 
     if recipe not in RECIPES:
@@ -150,7 +150,7 @@ def run_stage3(warm_checkpoint: str | os.PathLike[str], out_dir: str | os.PathLi
     try:
         for name in {s.world for s in mix} | {"hard"}:
             worlds[name] = SimWorld(tactile_shape=tactile_shape, world=name)
-        envs = [_env(worlds[s.world], classes, s, seed * 100 + i) for i, s in enumerate(mix)]
+        envs = [_env(worlds[s.world], classes, s, seed * 100 + i, tactile) for i, s in enumerate(mix)]
         from ..refine_env import MixedRefineEnv
 
         env = MixedRefineEnv(envs, pattern)

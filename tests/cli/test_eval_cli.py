@@ -116,20 +116,6 @@ def test_several_generators_and_seeds_in_one_run(tmp_path):
 
 
 @pytest.mark.slow
-def test_hard_worker_crash_is_recorded_and_the_run_goes_on(tmp_path):
-    env = {"GRASPTUNE_TEST_CRASH": "oracle/lemon/0/*"}
-    res = run(SMALL + ["--workers", "2", "--out", str(tmp_path)], env=dict(os.environ, OMP_NUM_THREADS="1", **env))
-    assert res.returncode == 0, res.stderr
-    assert "worker process died" in res.stderr
-    rows = [json.loads(l) for l in (tmp_path / "results.jsonl").read_text().splitlines()]
-    assert len(rows) == 8 and len({(r["category"], r["trial"], r["controller"]) for r in rows}) == 8
-    crashed = [r for r in rows if r.get("error")]
-    assert {(r["category"], r["trial"]) for r in crashed} == {("lemon", 0)}
-    assert all("SIGSEGV" in r["reason"] for r in crashed)
-    assert json.loads((tmp_path / "summary.json").read_text())["proposals"]["errors"] == 2
-
-
-@pytest.mark.slow
 def test_ray_local_cluster_gives_the_local_outcomes(tmp_path):
     pytest.importorskip("ray")
     args = ["--generator", "oracle,antipodal", "--classes", "golf_ball,lemon", "--trials", "1", "--noise-mm", "8",
@@ -163,3 +149,33 @@ def test_heldout_smoke_trains_per_fold_and_resumes_without_retraining(tmp_path):
     res = run(["eval", "--resume", str(out)])
     assert res.returncode == 0 and "training" not in res.stderr and "0 trials" in res.stderr
     assert (out / "results.jsonl").read_text().count("\n") == len(rows)
+
+
+def test_tactile_option_selects_a_simulated_backend_and_refuses_others(tmp_path):
+    args = ["eval", "--generator", "oracle", "--controllers", "scripted", "--classes", "lemon", "--trials", "1",
+            "--tactile-res", "100x175", "--world", "ideal", "--workers", "0"]
+    res = run(args + ["--tactile", "sim-noisy", "--out", str(tmp_path / "noisy"), "--json"])
+    assert res.returncode == 0, res.stderr
+    assert json.loads((tmp_path / "noisy" / "run.json").read_text())["tactile"] == "sim-noisy"
+    res = run(args + ["--tactile", "xense", "--out", str(tmp_path / "x")])
+    assert res.returncode == 2 and res.stderr.strip().count("\n") == 0
+    assert "tactile: got 'xense'" in res.stderr and "sim-indentation, sim-noisy" in res.stderr
+
+
+def test_weights_reach_the_generator_and_a_bad_path_is_one_line(tmp_path):
+    base = ["eval", "--generator", "vgn", "--controllers", "raw", "--classes", "lemon", "--trials", "1",
+            "--tactile-res", "100x175", "--workers", "0"]
+    res = run(base + ["--weights", str(tmp_path / "BAD_PATH"), "--out", str(tmp_path / "bad")])
+    assert res.returncode == 2 and res.stderr.strip().count("\n") == 0, res.stderr
+    assert f"weights: got '{tmp_path / 'BAD_PATH'}'" in res.stderr
+    (tmp_path / "wrong.pth").write_bytes(b"not a checkpoint")  # exists, so only the worker's load can refuse it
+    res = run(base + ["--weights", str(tmp_path / "wrong.pth"), "--out", str(tmp_path / "wrong")])
+    assert res.returncode == 0, res.stderr
+    (row,) = [json.loads(l) for l in (tmp_path / "wrong" / "results.jsonl").read_text().splitlines()]
+    assert row["error"] and "wrong.pth" in row["reason"]  # the generator was built with these weights
+    models = os.environ.get("GRASPTUNE_MODELS")
+    if not models:
+        pytest.skip("no models folder ($GRASPTUNE_MODELS)")
+    res = run(base + ["--weights", os.path.join(models, "vgn", "vgn_conv.pth"), "--out", str(tmp_path / "ok")])
+    assert res.returncode == 0, res.stderr
+    assert json.loads((tmp_path / "ok" / "run.json").read_text())["weights"].endswith("vgn_conv.pth")

@@ -152,7 +152,7 @@ def test_dry_run_converts_a_generator_output_with_the_hand_eye_pose(cell):
     doc = json.loads(result.stdout)
     tcp = pose_from_ur(cell["ur"].get_state("actual_TCP_pose"))
     T_base_cam = HandEye.load(cell["dir"] / "T.npy").camera_pose_base(tcp)
-    converted = hardware_registry().create("proposal", "graspnet", gripper=spec).from_file(
+    converted = hardware_registry().make("proposal", "graspnet", {"gripper": spec}).from_file(
         str(cell["dir"] / "gg.npy"), camera_pose=T_base_cam)
     fits = [p for p in converted if p.width_m <= spec.max_opening_m]
     best = max(fits, key=lambda p: p.score)
@@ -245,3 +245,24 @@ def test_learned_policy_at_the_paper_speed_limits(cell):
     (rec,) = TrialLog(cell["dir"] / "trials.jsonl").records()
     assert rec.controller == "grasptune" and rec.stable_hold is False and rec.phase == "done"
     assert len([t for t in ticks_of(cell["dir"] / "ticks.jsonl") if t["event"] == "tick"]) == rec.refinement_steps
+
+
+def test_example_observer_plugin_is_called_once_per_tick_in_run(cell, tmp_path, monkeypatch):
+    from tests.test_observer_hooks import episodes, example_paths
+
+    for path in reversed(example_paths(tmp_path)):
+        monkeypatch.syspath_prepend(path)
+    monkeypatch.setenv("GRASPTUNE_EXAMPLE_LOG", str(tmp_path / "events.jsonl"))
+    for side in ("left", "right"):
+        cell[side].press(row=350, col=200, radius_px=40, amplitude=40)
+    result = invoke(*cell["args"], *cell["proposal"], *FAST_ARM, "--controller", "scripted", "--category", "apple",
+                    "--outcome", "held", "--note", "", "--yes")
+    assert result.exit_code == 0, result.output
+    (rec,) = TrialLog(cell["dir"] / "trials.jsonl").records()
+    (ep,) = episodes(tmp_path / "events.jsonl")
+    logged = [t["step"] for t in ticks_of(cell["dir"] / "ticks.jsonl") if t["event"] == "tick"]
+    assert [e["step"] for e in ep if e["event"] == "step"] == logged == list(range(rec.refinement_steps))
+    assert ep[0]["tactile"] == "xense" and ep[-1] == {"event": "end", "stable_hold": rec.judge_stable_hold,
+                                                      "refinement_steps": rec.refinement_steps}
+    ticks = [e["tick"] for e in ep if e["event"] == "tick"]
+    assert ticks == list(range(1, len(ticks) + 1)) and len(ticks) > rec.refinement_steps
