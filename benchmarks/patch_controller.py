@@ -7,7 +7,8 @@
 For a new policy measured against raw and scripted rows already run: every trial is seeded and simulated on its
 own, and each controller's episode starts from the same reset, so the other controllers' rows are what a full
 rerun would write. The script refuses a patch whose trials or proposals differ from the base run's (a changed
-world or generator would show there). OUT_RUN's configuration is BASE_RUN's with the patch's checkpoint.
+world or generator would show there). OUT_RUN's configuration is BASE_RUN's with the patch's checkpoint and its
+controllers added.
 """
 
 from __future__ import annotations
@@ -40,7 +41,8 @@ def main(base: str, patch: str, out: str) -> None:
             sys.exit(f"trial {key}: the patch's proposal differs from the base run's; the world or generator changed")
     kept = [r for r in base_rows if r["controller"] not in controllers]
     o.mkdir(parents=True, exist_ok=True)
-    config = replace(base_cfg, checkpoint=patch_cfg.checkpoint)
+    added = tuple(c for c in patch_cfg.controllers if c not in base_cfg.controllers)
+    config = replace(base_cfg, checkpoint=patch_cfg.checkpoint, controllers=tuple(base_cfg.controllers) + added)
     (o / "run.json").write_text(json.dumps(config.to_json(), indent=2))
     with open(o / "results.jsonl", "w") as fh:
         for r in kept + patch_rows:
