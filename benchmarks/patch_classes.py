@@ -11,26 +11,19 @@ trial is seeded and simulated on its own, so the other classes' rows are what a 
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
-from grasptune_sdk.bench.config import EvalConfig
+from run_merge import read_config, read_rows, write_run
 
 
 def main(base: str, patch: str, out: str) -> None:
     b, p, o = Path(base), Path(patch), Path(out)
-    patch_rows = [json.loads(line) for line in (p / "results.jsonl").read_text().splitlines() if line.strip()]
+    patch_rows = read_rows(p)
     classes = {r["category"] for r in patch_rows}
-    base_rows = [json.loads(line) for line in (b / "results.jsonl").read_text().splitlines() if line.strip()]
-    kept = [r for r in base_rows if r["category"] not in classes]
-    o.mkdir(parents=True, exist_ok=True)
+    kept = [r for r in read_rows(b) if r["category"] not in classes]
     # the run's config, with world_params as the current code defines its world (the patched classes' world)
-    config = EvalConfig.from_json(json.loads((b / "run.json").read_text()))
-    (o / "run.json").write_text(json.dumps(config.to_json(), indent=2))
-    with open(o / "results.jsonl", "w") as fh:
-        for r in kept + patch_rows:
-            fh.write(json.dumps(r) + "\n")
+    write_run(o, read_config(b), kept + patch_rows)
     print(f"{len(kept)} rows from {b}, {len(patch_rows)} rows of {sorted(classes)} from {p} -> {o}")
 
 

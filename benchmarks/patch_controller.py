@@ -13,24 +13,18 @@ controllers added.
 
 from __future__ import annotations
 
-import json
 import sys
 from dataclasses import replace
 from pathlib import Path
 
-from grasptune_sdk.bench.config import EvalConfig
 from grasptune_sdk.bench.plan import row_key
-
-
-def _rows(run: Path) -> list[dict]:
-    return [json.loads(line) for line in (run / "results.jsonl").read_text().splitlines() if line.strip()]
+from run_merge import read_config, read_rows, write_run
 
 
 def main(base: str, patch: str, out: str) -> None:
     b, p, o = Path(base), Path(patch), Path(out)
-    base_cfg = EvalConfig.from_json(json.loads((b / "run.json").read_text()))
-    patch_cfg = EvalConfig.from_json(json.loads((p / "run.json").read_text()))
-    base_rows, patch_rows = _rows(b), _rows(p)
+    base_cfg, patch_cfg = read_config(b), read_config(p)
+    base_rows, patch_rows = read_rows(b), read_rows(p)
     controllers = {r["controller"] for r in patch_rows}
     proposals = {row_key(r, base_cfg.seed): r.get("proposal") for r in base_rows}
     for r in patch_rows:
@@ -40,13 +34,9 @@ def main(base: str, patch: str, out: str) -> None:
         if r.get("proposal") != proposals[key]:
             sys.exit(f"trial {key}: the patch's proposal differs from the base run's; the world or generator changed")
     kept = [r for r in base_rows if r["controller"] not in controllers]
-    o.mkdir(parents=True, exist_ok=True)
     added = tuple(c for c in patch_cfg.controllers if c not in base_cfg.controllers)
     config = replace(base_cfg, checkpoint=patch_cfg.checkpoint, controllers=tuple(base_cfg.controllers) + added)
-    (o / "run.json").write_text(json.dumps(config.to_json(), indent=2))
-    with open(o / "results.jsonl", "w") as fh:
-        for r in kept + patch_rows:
-            fh.write(json.dumps(r) + "\n")
+    write_run(o, config, kept + patch_rows)
     print(f"{len(kept)} rows from {b}, {len(patch_rows)} rows of {sorted(controllers)} from {p} -> {o}")
 
 
