@@ -2,13 +2,16 @@
 
 A :class:`WorldConfig` is fixed for a :class:`~grasptune_sdk.sim.SimWorld`'s lifetime; every per-trial draw
 from its ranges comes from the trial seed (:mod:`grasptune_sdk.sim.physics_draw`), so every controller of a
-trial sees the same world. Plain data, no MuJoCo: the benchmark config validates world names with it. Two presets:
+trial sees the same world. Plain data, no MuJoCo: the benchmark config validates world names with it. Three presets:
 
 * ``realistic`` (the default): one noisy RGB-D view for the generators, per-trial friction / torsion / mass /
   centre-of-mass / grip-force variation, a Robotiq 2F-85 (85 mm, coupled fingers, 150 mm/s), tactile maps
   with calibration drift, noise, dead taxels and one tick of latency, an oracle with a heavy-tailed error
   centred on what the camera sees, and screening against the observed cloud.
 * ``ideal``: the world before these changes, reproduced exactly (same seeds, same outcomes).
+* ``hard``: the realistic world with the upper range of pose errors (20-30 mm, 10-15 deg, with depth and
+  tilt), the lower third of its friction ranges and a noisier, slower sensor: a distribution for measuring
+  where the scripted rules run out, and for oversampling in Stage III (:mod:`grasptune_sdk.learn.stage3`).
 
 Names compose, so each change can be measured alone or removed from the whole: ``ideal+friction`` is the
 ideal world with the realistic friction, ``realistic-tactile`` the realistic world with an exact tactile
