@@ -13,6 +13,7 @@ import numpy as np
 
 from .bench.plan import training_seed
 from .collect import ProposalSource, oracle_error
+from .errors import InvalidInputError
 from .observation import Observation
 from .refiner import Refiner
 from .types import Outcome
@@ -123,7 +124,7 @@ class MixedRefineEnv:
         self.envs = list(envs)
         self.pattern = tuple(range(len(self.envs))) if pattern is None else tuple(pattern)
         if not self.envs or not self.pattern or not all(0 <= i < len(self.envs) for i in self.pattern):
-            raise ValueError(f"MixedRefineEnv: pattern {self.pattern} must index the {len(self.envs)} envs")
+            raise InvalidInputError("pattern", self.pattern, f"indices into the {len(self.envs)} envs")
         self._k = 0
         self.current: RefineEnv = self.envs[0]
 

@@ -80,6 +80,11 @@ class PPOConfig:
     seed: int = 0
     weights: RewardWeights = field(default_factory=RewardWeights)
 
+    @property
+    def uses_teacher(self) -> bool:
+        """Whether any iteration weighs the DAgger relabelling loss (then a teacher is required)."""
+        return self.teacher_coef > 0 or (self.teacher_final_coef or 0.0) > 0
+
 
 @dataclass
 class PPOResult:
@@ -136,9 +141,9 @@ class PPOTrainer:
         self.config = cfg = config or PPOConfig()
         if cfg.total_steps < 1 or cfg.n_steps < 1 or cfg.minibatch_size < 1:
             raise InvalidInputError("config", cfg, "total_steps, n_steps, minibatch_size >= 1")
-        if cfg.teacher_coef > 0 and teacher is None:
+        if cfg.uses_teacher and teacher is None:
             raise InvalidInputError("teacher", None, "a teacher(obs) -> action callable when teacher_coef > 0")
-        self.teacher = teacher if cfg.teacher_coef > 0 or (cfg.teacher_final_coef or 0) > 0 else None
+        self.teacher = teacher if cfg.uses_teacher else None
         ckpt = load_checkpoint(policy_ckpt, ("actor",))
         self.source_meta = ckpt.meta
         self.encoder = ckpt.modules["encoder"].requires_grad_(False).eval()

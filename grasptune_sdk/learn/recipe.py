@@ -75,7 +75,7 @@ def _stage3(job: StageJob):
     # no-pretraining: nothing learnt to stay near, so PPO runs unanchored
     report = run_stage3(warm, job.out, classes, budget.ppo_steps, seed=job.seed, tactile_shape=job.tactile_shape,
                         recipe=job.stage3_recipe, anchored=ab.warm_start != "none",
-                        probe_episodes=8 if job.preset == "smoke" else 60, tactile=job.tactile)
+                        probe_episodes=budget.probe_episodes, tactile=job.tactile)
     shutil.copy(report.ppo.checkpoint, job.out / "policy.pt")
     return report
 

@@ -39,9 +39,9 @@ class EpisodeSource:
     noise_deg_max: float = 0.0
 
 
-# hard, realistic oracle, hard, realistic VGN: half the episodes from the hard world
 DEFAULT_MIX: tuple[EpisodeSource, ...] = (EpisodeSource("hard"), EpisodeSource("realistic"),
                                           EpisodeSource("realistic", "vgn"))
+# hard, realistic oracle, hard, realistic VGN: half the episodes from the hard world
 DEFAULT_PATTERN: tuple[int, ...] = (0, 1, 0, 2)
 
 RECIPES: dict[str, PPOConfig] = {
@@ -77,10 +77,11 @@ class Stage3Report:
     final: Probe
     ppo: PPOResult
     recipe: str
+    config: PPOConfig  # what PPO ran with: the recipe with this run's budget, seed and anchor
 
     def to_json(self) -> dict:
         diff = Difference(self.final.rate, self.warm.rate)
-        return {"recipe": self.recipe, "ppo_config": asdict(RECIPES.get(self.recipe, PPOConfig())),
+        return {"recipe": self.recipe, "ppo_config": asdict(self.config),
                 "probe_world": "hard", "probe_stream": 2,
                 "warm_start": self.warm.rate.to_json(), "final": self.final.rate.to_json(),
                 "final_minus_warm": diff.to_json(), "episodes": len(self.ppo.episode_returns),
@@ -121,10 +122,8 @@ def probe(checkpoint: str | os.PathLike[str], world, classes: tuple[str, ...], n
         obs = env.begin(category, scene_seed)
         if env.refiner is None:
             continue
-        while obs is not None:
-            obs, _, done = env.step(policy.act(obs).action)
-            if done:
-                break
+        while obs is not None:  # None once the episode is finished
+            obs, _, _ = env.step(policy.act(obs).action)
         held.append(bool(env.outcome.stable_hold))
         scenes.append((category, scene_seed))
     return Probe(str(checkpoint), tuple(held), tuple(scenes))
@@ -154,13 +153,13 @@ def run_stage3(warm_checkpoint: str | os.PathLike[str], out_dir: str | os.PathLi
         from ..refine_env import MixedRefineEnv
 
         env = MixedRefineEnv(envs, pattern)
-        teacher = _ScriptedTeacher() if cfg.teacher_coef > 0 else None
+        teacher = _ScriptedTeacher() if cfg.uses_teacher else None
         warm = probe(warm_checkpoint, worlds["hard"], classes, probe_episodes, seed)
         result = PPOTrainer(warm_checkpoint, lambda: env, cfg, teacher=teacher).train(out, show_progress)
         final = probe(result.checkpoint, worlds["hard"], classes, probe_episodes, seed)
     finally:
         for w in worlds.values():
             w.close()
-    report = Stage3Report(warm, final, result, recipe)
+    report = Stage3Report(warm, final, result, recipe, cfg)
     (out / "stage3_report.json").write_text(json.dumps(report.to_json(), indent=2))
     return report

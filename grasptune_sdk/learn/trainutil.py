@@ -20,7 +20,8 @@ from .inputs import record_tensors
 @dataclass(frozen=True)
 class Budget:
     """Epochs per stage and PPO environment steps; ``max_batches`` caps batches per epoch and
-    ``batch_size`` overrides every stage's batch size (smoke runs on tiny sets)."""
+    ``batch_size`` overrides every stage's batch size (smoke runs on tiny sets); ``probe_episodes`` is how many
+    fixed hard-world training scenes the Stage III warm start and final policy are each probed on."""
 
     stage1_epochs: int
     stage2_epochs: int
@@ -28,10 +29,11 @@ class Budget:
     ppo_steps: int
     max_batches: int | None = None
     batch_size: int | None = None
+    probe_episodes: int = 60
 
 
 PRESETS = {
-    "smoke": Budget(1, 1, 1, 256, max_batches=4, batch_size=64),
+    "smoke": Budget(1, 1, 1, 256, max_batches=4, batch_size=64, probe_episodes=8),
     "default": Budget(50, 50, 10, 20_000),  # the paper's budgets (our demonstration set is ~7x smaller)
     "paper": Budget(50, 50, 10, 20_000),  # the paper's Experimental Protocol
 }
