@@ -121,6 +121,47 @@ def ensure_headless_gl() -> None:
         gl_context.GLContext = GLContext
 
 
+class SizedRenderer:
+    """One image size of a model's shared ``mujoco.Renderer``: the ``mujoco.Renderer`` API at ``width`` x
+    ``height``.
+
+    Every ``mujoco.Renderer`` of a model uploads the whole model to its own OpenGL context (~0.1 s, most of it
+    the two 70,000-vertex taxel plates, which are never drawn), and every image, whatever its size, is drawn
+    into the same offscreen framebuffer of ``offwidth`` x ``offheight`` from its corner. So one renderer at the
+    framebuffer's size serves every image size of the model, pixel for pixel what a renderer of that size
+    draws: this sets the base renderer's image rectangle before each ``render``. The attributes it sets are
+    the ones ``mujoco.Renderer.__init__`` sets from ``width`` and ``height``; ``tests/sim/test_sim_depth.py``
+    checks the images against a dedicated renderer of each size, so a MuJoCo release that changes them fails
+    there, not silently.
+    """
+
+    def __init__(self, base: mujoco.Renderer, width: int, height: int) -> None:
+        vis = base.model.vis.global_
+        if not (0 < width <= vis.offwidth and 0 < height <= vis.offheight):
+            raise ValueError(f"{width}x{height} does not fit the offscreen framebuffer ({vis.offwidth}x{vis.offheight})")
+        self._base, self._width, self._height = base, int(width), int(height)
+        self._rect = mujoco.MjrRect(0, 0, self._width, self._height)
+
+    @property
+    def width(self) -> int:
+        return self._width
+
+    @property
+    def height(self) -> int:
+        return self._height
+
+    def __getattr__(self, name: str):  # enable_depth_rendering, update_scene, scene, model, ...
+        return getattr(self._base, name)
+
+    def render(self, *, out: np.ndarray | None = None) -> np.ndarray:
+        b = self._base
+        b._width, b._height, b._rect = self._width, self._height, self._rect
+        return b.render(out=out)
+
+    def close(self) -> None:
+        """Nothing to release: the world closes the shared renderer."""
+
+
 def scene_option(*groups: int) -> mujoco.MjvOption:
     """A visual option drawing only the given geom groups."""
     opt = mujoco.MjvOption()

@@ -117,6 +117,7 @@ class SceneIds:
     object_geoms: np.ndarray
     pad_geoms: tuple[int, int]
     hand_geoms: np.ndarray
+    finger_link_geoms: np.ndarray  # colliding geoms of the fingers' weld bodies other than the pads
     table_geom: int
     occluder_geom: int
     hand_qpos: np.ndarray  # qpos addresses of hand_x, hand_y, hand_z, hand_yaw
@@ -156,6 +157,7 @@ class SceneIds:
             object_geoms=np.flatnonzero(m.geom_bodyid == obj),
             pad_geoms=(nid(G, "pad_left"), nid(G, "pad_right")),
             hand_geoms=np.flatnonzero(np.isin(m.geom_bodyid, list(hand_bodies)) & (m.geom_contype > 0)),
+            finger_link_geoms=_finger_link_geoms(m, (nid(G, "pad_left"), nid(G, "pad_right"))),
             table_geom=nid(G, "table"),
             occluder_geom=nid(G, "occluder"),
             hand_qpos=np.array([m.jnt_qposadr[j] for j in hand_joints]),
@@ -170,6 +172,14 @@ class SceneIds:
             wrist_camera=nid(mujoco.mjtObj.mjOBJ_CAMERA, "wrist"),
             proposal_camera=nid(mujoco.mjtObj.mjOBJ_CAMERA, "proposal"),
         )
+
+
+def _finger_link_geoms(m: mujoco.MjModel, pads: tuple[int, int]) -> np.ndarray:
+    """Colliding geoms welded to a pad's body, the pads excluded (the finger links behind the pads)."""
+    welds = m.body_weldid[m.geom_bodyid[list(pads)]]
+    in_finger = np.isin(m.body_weldid[m.geom_bodyid], welds)
+    colliding = (m.geom_contype | m.geom_conaffinity) > 0
+    return np.flatnonzero(in_finger & colliding & ~np.isin(np.arange(m.ngeom), pads))
 
 
 def pad_solref_tc_s(object_mass_kg: float, finger_mass_kg: float = 0.065) -> float:

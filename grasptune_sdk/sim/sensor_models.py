@@ -50,8 +50,12 @@ class TactileCorruption:
 
     def apply(self, side: int, map_m: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """What the sensor reports for a clean indentation map: gain, offset, noise, dead taxels, never < 0."""
-        noise = rng.standard_normal(map_m.shape, dtype=np.float32) * np.float32(self.model.noise_sd_m)
-        out = map_m * np.float32(self.gain[side]) + self.offset_m[side] + noise
+        # in place, in the same order of operations as ``map * gain + offset + noise * sd``: the same bits
+        noise = rng.standard_normal(map_m.shape, dtype=np.float32)
+        noise *= np.float32(self.model.noise_sd_m)
+        out = map_m * np.float32(self.gain[side])
+        out += self.offset_m[side]
+        out += noise
         np.maximum(out, 0.0, out=out)
         out *= self.alive[side]
         return out

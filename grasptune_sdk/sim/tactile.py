@@ -114,16 +114,38 @@ class SimTactile:
         self._corruption = TactileCorruption.draw(model, self.grid_shape, self._rng)
 
     def _exact_maps(self) -> tuple[np.ndarray, np.ndarray]:
-        """The true indentation of both pads now (one ``mj_forward``; the state does not advance)."""
+        """The true indentation of both pads now (the state does not advance).
+
+        The native sensor evaluates every taxel against every geom touching *any* geom of the finger's weld
+        body. A geom that touches only the finger link behind the pad cannot penetrate a taxel (the taxels lie
+        on the pad's face, so a penetrating geom overlaps the pad and collides with it), and a geom's taxels
+        of zero depth are skipped by the sensor: so the sensor runs with the finger links' collisions
+        switched off, and its depth output is bit-identical to the full sensor's at a fraction of the cost.
+        With no pad contact at all the maps are exactly zero and the taxel loop is skipped. A second
+        ``mj_forward`` without sensors then restores every derived quantity (contacts, forces) of the full
+        model, so nothing else can tell that the read happened differently.
+        """
         w = self._world
-        m, d = w.model, w.data
+        m, d, ids = w.model, w.data, w.ids
+        links = ids.finger_link_geoms
+        contype, conaffinity = m.geom_contype[links].copy(), m.geom_conaffinity[links].copy()
+        m.geom_contype[links] = 0
+        m.geom_conaffinity[links] = 0
         m.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
         try:
             mujoco.mj_forward(m, d)
+            touching = d.ncon > 0 and bool(np.isin(d.contact.geom[: d.ncon], ids.pad_geoms).any())
         finally:
             m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
-        left, right = w.taxel_layouts
-        return left.extract(d.sensordata), right.extract(d.sensordata)
+            m.geom_contype[links] = contype
+            m.geom_conaffinity[links] = conaffinity
+        if touching:
+            left, right = w.taxel_layouts
+            maps = left.extract(d.sensordata), right.extract(d.sensordata)
+        else:
+            maps = np.zeros(self.grid_shape, np.float32), np.zeros(self.grid_shape, np.float32)
+        mujoco.mj_forward(m, d)  # sensors off: the full model's contacts and forces for anyone reading them
+        return maps
 
     def peek(self) -> TactileFrame:
         """The exact maps now, for observers (replays): no noise, no latency, and the episode's sensor noise

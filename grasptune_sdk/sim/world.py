@@ -22,7 +22,7 @@ from ..geometry import apply_residual
 from ..types import GraspProposal
 from .arm import MAX_GRIP_FORCE_N, SimArm, mat_to_quat
 from .catalogue import ObjectModel, builtin_catalogue
-from .depth import (LOCAL_DEPTH_SIZE, TABLE_IN_WORKSPACE_M, WORKSPACE_SIZE_M, ProposalViews, WristDepthCamera,
+from .depth import (LOCAL_DEPTH_SIZE, TABLE_IN_WORKSPACE_M, WORKSPACE_SIZE_M, ProposalViews, SizedRenderer, WristDepthCamera,
                     circle_camera_poses, ensure_headless_gl, intrinsics)
 from .episode import EpisodeSpec, SceneInfo, draw_episode
 from .judge import PrivilegedState, judge_hold, object_pose, privileged_state
@@ -60,12 +60,14 @@ class _Entry:
     nominal_inertia: np.ndarray
     nominal_ipos: np.ndarray
     half_extent_m: np.ndarray
-    renderers: dict[tuple[int, int], mujoco.Renderer] = field(default_factory=dict)
+    renderers: dict[tuple[int, int], SizedRenderer] = field(default_factory=dict)
+    gl: mujoco.Renderer | None = None  # one OpenGL upload of the model, shared by every image size
 
     def close(self) -> None:
-        for r in self.renderers.values():
-            r.close()
         self.renderers.clear()
+        if self.gl is not None:
+            self.gl.close()
+            self.gl = None
 
 
 class SimWorld:
@@ -149,13 +151,17 @@ class SimWorld:
         assert self._scene is not None
         return self._scene
 
-    def renderer(self, width: int, height: int) -> mujoco.Renderer:
-        """A renderer of the current model at this size, created once and reused."""
+    def renderer(self, width: int, height: int) -> SizedRenderer:
+        """A renderer of the current model at this size (the ``mujoco.Renderer`` API), created once and reused;
+        all sizes share one OpenGL upload of the model (:class:`~.depth.SizedRenderer`)."""
         entry = self._require()
         key = (width, height)
         if key not in entry.renderers:
-            ensure_headless_gl()
-            entry.renderers[key] = mujoco.Renderer(entry.model, height=height, width=width)
+            if entry.gl is None:
+                ensure_headless_gl()
+                vis = entry.model.vis.global_
+                entry.gl = mujoco.Renderer(entry.model, height=vis.offheight, width=vis.offwidth)
+            entry.renderers[key] = SizedRenderer(entry.gl, width, height)
         return entry.renderers[key]
 
     def _require(self) -> _Entry:

@@ -64,3 +64,32 @@ def test_occluder_is_seen_by_proposal_cameras_only(small_world):
     view_occ = small_world.proposal_views(n_views=1).depth_m[0]
     assert (np.abs(view_occ - view_clear) > 0.05).sum() > 500  # a floating plate in front of the peach
     assert clear.occlusion_achieved == 0.0 and not clear.occluder.active
+
+
+def test_shared_renderer_draws_what_a_dedicated_renderer_of_each_size_draws():
+    """All image sizes of a model share one OpenGL upload (SizedRenderer): wrist depth, proposal depth and
+    segmentation are pixel for pixel those of a mujoco.Renderer built for that size alone."""
+    import mujoco
+
+    from grasptune_sdk.sim import SimWorld
+    from grasptune_sdk.sim.depth import (LOCAL_DEPTH_SIZE, PROPOSAL_GROUPS, WRIST_GROUPS, render_depth,
+                                         render_segmentation, scene_option)
+
+    with SimWorld(tactile_shape=(100, 175)) as world:
+        world.reset(EpisodeSpec("mustard_bottle", seed=4, occlusion=0.2))
+        p = world.oracle_proposal()
+        world.arm.move_free(p.pose @ translation(0, 0, -0.02))
+        m, d, ids = world.model, world.data, world.ids
+        cases = [(LOCAL_DEPTH_SIZE, LOCAL_DEPTH_SIZE, ids.wrist_camera, WRIST_GROUPS),
+                 (640, 480, ids.proposal_camera, PROPOSAL_GROUPS), (160, 120, ids.proposal_camera, PROPOSAL_GROUPS)]
+        for width, height, camera, groups in cases:
+            option = scene_option(*groups)
+            shared = world.renderer(width, height)
+            dedicated = mujoco.Renderer(m, height=height, width=width)
+            try:
+                for render in (render_depth, render_segmentation):
+                    a, b = render(shared, d, camera, option), render(dedicated, d, camera, option)
+                    assert a.shape == (height, width) and np.array_equal(a, b), (render.__name__, width, height)
+                    assert np.any(a > 0)
+            finally:
+                dedicated.close()
