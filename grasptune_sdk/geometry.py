@@ -63,10 +63,17 @@ def invert(T: np.ndarray) -> np.ndarray:
     return out
 
 
+_EYE3 = np.eye(3)
+
+
 def rotation_error(R: np.ndarray) -> tuple[float, float]:
     """(max |R^T R - I|, det R): how far ``R`` is from a proper rotation."""
     R = np.asarray(R, dtype=np.float64)
-    return float(np.max(np.abs(R.T @ R - np.eye(3)))), float(np.linalg.det(R))
+    err = float(np.abs(R.T @ R - _EYE3).max())
+    # the 3x3 determinant by cofactors in plain floats: every servo command is checked, and np.linalg.det
+    # costs ~10 us of call overhead on a 3x3
+    (a, b, c), (d, e, f), (g, h, i) = R.tolist()
+    return err, a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
 
 
 def is_rotation(R: np.ndarray, tol: float = ORTHONORMAL_TOL) -> bool:

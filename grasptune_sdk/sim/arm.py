@@ -39,9 +39,14 @@ def check_pose(pose_base: np.ndarray, field: str = "pose_base") -> np.ndarray:
         raise InvalidInputError(field, type(pose_base).__name__, "a (4, 4) rigid transform") from None
     if T.shape != (4, 4) or not np.all(np.isfinite(T)):
         raise InvalidInputError(field, f"shape {T.shape}", "a finite (4, 4) rigid transform")
-    if not is_rotation(T[:3, :3], tol=1e-5) or not np.allclose(T[3], [0, 0, 0, 1]):
+    if not is_rotation(T[:3, :3], tol=1e-5) or not _is_last_row(T[3]):
         raise InvalidInputError(field, "not a rigid transform", "rotation block orthonormal with det +1, last row 0 0 0 1")
     return T
+
+
+def _is_last_row(row: np.ndarray) -> bool:
+    """``np.allclose(row, [0, 0, 0, 1])`` (rtol 1e-5, atol 1e-8) in plain floats, for a finite row."""
+    return all(abs(v - ref) <= 1e-8 + 1e-5 * abs(ref) for v, ref in zip(row.tolist(), (0.0, 0.0, 0.0, 1.0)))
 
 
 def mat_to_quat(R: np.ndarray) -> np.ndarray:
