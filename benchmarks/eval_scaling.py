@@ -5,7 +5,8 @@ alternating order (1, 2, 2, 1, ... with ``--repeats``) so drifting background lo
 rates are printed per run: *end to end* (episodes / wall time including worker start-up) and *steady*
 (episodes after the first finished trial / time from that trial to the last, i.e. without start-up).
 
-    OMP_NUM_THREADS=1 python benchmarks/eval_scaling.py --classes golf_ball,lemon,apple --trials 3
+    OMP_NUM_THREADS=1 python benchmarks/eval_scaling.py                 # issue 14's workload: 80 trials
+    OMP_NUM_THREADS=1 python benchmarks/eval_scaling.py --generator oracle --classes golf_ball,lemon --trials 3
 """
 
 from __future__ import annotations
@@ -56,19 +57,25 @@ def measure(config: EvalConfig, workers: int) -> Measurement:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--generator", default="oracle")
-    ap.add_argument("--controllers", default="raw,scripted")
-    ap.add_argument("--classes", default="golf_ball,lemon,apple,pear")
-    ap.add_argument("--trials", type=int, default=3)
-    ap.add_argument("--noise-mm", type=float, default=6.0)
-    ap.add_argument("--tactile-res", default="100x175")
+    # default: issue 14's workload (benchmarks/eval_throughput.py), long enough that worker start-up
+    # (~4 s of imports, first compile and weights per process) is a small part of the run
+    ap.add_argument("--generator", default="vgn,oracle", help="comma-separated proposal sources")
+    ap.add_argument("--controllers", default="raw,scripted,grasptune")
+    ap.add_argument("--classes", default="all", help="'all' or comma-separated categories")
+    ap.add_argument("--occlusion", default="0,0.4", help="comma-separated occlusion levels")
+    ap.add_argument("--trials", type=int, default=1)
+    ap.add_argument("--noise-mm", type=float, default=0.0)
+    ap.add_argument("--tactile-res", default="200x350")
     ap.add_argument("--repeats", type=int, default=1, help="pairs of (1-worker, 2-worker) runs, order alternating")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
+    from grasptune_sdk.sim import CATEGORIES
+
     rows, cols = (int(v) for v in args.tactile_res.split("x"))
-    config = EvalConfig(generators=(args.generator,), controllers=tuple(args.controllers.split(",")),
-                        classes=tuple(args.classes.split(",")), trials=args.trials, noise_mm=args.noise_mm,
-                        tactile_shape=(rows, cols))
+    classes = tuple(CATEGORIES) if args.classes == "all" else tuple(args.classes.split(","))
+    config = EvalConfig(generators=tuple(args.generator.split(",")), controllers=tuple(args.controllers.split(",")),
+                        classes=classes, occlusions=tuple(float(v) for v in args.occlusion.split(",")),
+                        trials=args.trials, noise_mm=args.noise_mm, tactile_shape=(rows, cols))
     results: dict[int, list[Measurement]] = {1: [], 2: []}
     for rep in range(args.repeats):
         for workers in ((1, 2) if rep % 2 == 0 else (2, 1)):
@@ -82,8 +89,9 @@ def main() -> None:
     if args.json:
         print(json.dumps(report, indent=2))
         return
-    print(f"plan: {args.generator}, {len(config.classes)} classes x {args.trials} trials x {len(config.controllers)} "
-          f"controllers = {report[1]['episodes']} episodes per run, tactile {args.tactile_res}, {os.cpu_count()} CPUs")
+    print(f"plan: {args.generator} x {len(config.classes)} classes x occlusion {args.occlusion} x {args.trials} trial(s) "
+          f"x {len(config.controllers)} controllers = {report[1]['episodes']} episodes per run, tactile "
+          f"{args.tactile_res}, {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f} at the end")
     print(f"{'workers':>8}{'episodes/h':>14}{'steady eps/h':>15}{'wall s':>12}")
     for w in (1, 2):
         r = report[w]
