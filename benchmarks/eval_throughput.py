@@ -5,8 +5,8 @@ occlusion 0 and 0.4; one trial per cell (80 trials, 240 episodes); the default w
 ``OMP_NUM_THREADS=1``. Each side is a long-lived child process whose code is one tree (``sidebyside.Worker``):
 "before" a git revision exported with ``git archive``, "after" this checkout. Each child runs the run's
 trials in the order its own tree's ``grasptune eval`` would (``evaluate.pending``) on one trial worker that
-lives as long as the child, as an eval run's worker does, and the two sides alternate slices of that list (before 0-7, after 0-7, after 8-15, before 8-15, ...) so drifting
-background load falls on both alike. Both children warm up first (one lemon trial: weights, imports, GL)
+lives as long as the child, as an eval run's worker does, and the two sides alternate slices of that list
+(before 0-7, after 0-7, after 8-15, before 8-15, ...) so drifting background load falls on both alike. Both children warm up first (one lemon trial: weights, imports, GL)
 outside the timing.
 
 Printed per side: wall and process CPU time, trials per core-hour from each (CPU time is what a core spent on
@@ -121,7 +121,8 @@ def main() -> int:
     for side in ("before", "after"):
         t = totals[side]
         rate[side] = (t["trials"] / t["wall_s"] * 3600, t["trials"] / t["cpu_s"] * 3600)
-        print(f"  {side:8} {t['trials']:6d} {t['wall_s']:8.1f} {t['cpu_s']:8.1f} {rate[side][0]:21.0f} {rate[side][1]:7.0f}")
+        print(f"  {side:8} {t['trials']:6d} {t['wall_s']:8.1f} {t['cpu_s']:8.1f} "
+              f"{rate[side][0]:21.0f} {rate[side][1]:7.0f}")
     print(f"  after/before: {rate['after'][0] / rate['before'][0]:.2f}x (wall), "
           f"{rate['after'][1] / rate['before'][1]:.2f}x (cpu)")
     diffs = compare(totals["before"]["rows"], totals["after"]["rows"])

@@ -138,7 +138,8 @@ class SizedRenderer:
     def __init__(self, base: mujoco.Renderer, width: int, height: int) -> None:
         vis = base.model.vis.global_
         if not (0 < width <= vis.offwidth and 0 < height <= vis.offheight):
-            raise ValueError(f"{width}x{height} does not fit the offscreen framebuffer ({vis.offwidth}x{vis.offheight})")
+            raise ValueError(f"{width}x{height} does not fit the offscreen framebuffer "
+                             f"({vis.offwidth}x{vis.offheight})")
         self._base, self._width, self._height = base, int(width), int(height)
         self._rect = mujoco.MjrRect(0, 0, self._width, self._height)
 

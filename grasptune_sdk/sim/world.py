@@ -22,8 +22,8 @@ from ..geometry import apply_residual
 from ..types import GraspProposal
 from .arm import MAX_GRIP_FORCE_N, SimArm, mat_to_quat
 from .catalogue import ObjectModel, builtin_catalogue
-from .depth import (LOCAL_DEPTH_SIZE, TABLE_IN_WORKSPACE_M, WORKSPACE_SIZE_M, ProposalViews, SizedRenderer, WristDepthCamera,
-                    circle_camera_poses, ensure_headless_gl, intrinsics)
+from .depth import (LOCAL_DEPTH_SIZE, TABLE_IN_WORKSPACE_M, WORKSPACE_SIZE_M, ProposalViews, SizedRenderer,
+                    WristDepthCamera, circle_camera_poses, ensure_headless_gl, intrinsics)
 from .episode import EpisodeSpec, SceneInfo, draw_episode
 from .judge import PrivilegedState, judge_hold, object_pose, privileged_state
 from .occlusion import apply_occluder, parked
