@@ -304,6 +304,9 @@ class PPOTrainer:
                              success_rate=float(np.mean(held)) if held else float("nan"),
                              std=float(self.actor.std().mean().detach()), reward_mean=buf["raw_reward_mean"])
                 iterations.append(stats)
+                # the record so far, after every iteration: a long run shows its curve while it runs, and an
+                # interrupted one keeps what it learned about itself
+                write_iterations_csv(out / "stage3_ppo.csv", iterations)
                 advance(n, ret=stats["mean_return"], kl=stats["approx_kl"])
         wall = time.perf_counter() - t0
         meta = dict(self.source_meta, stage="3-ppo", ppo=asdict(cfg), ppo_iterations=iterations, wall_s=wall,
