@@ -39,27 +39,7 @@ def pending(config: EvalConfig, store: ResultsStore) -> list[pool.Task]:
         missing = [c for c in config.controllers if c not in have]
         if missing:
             todo.append((trial, missing, _reusable(have)))
-    return scene_major(todo)
-
-
-def scene_major(tasks: list[pool.Task]) -> list[pool.Task]:
-    """``tasks`` in execution order: class by class, and every generator's trial of one scene back to back.
-
-    A scene (class, occlusion, index) has the same seed for every generator, so run consecutively its trials
-    share the worker's compiled model, the settled object and the placed occluder instead of rebuilding them
-    once per generator (a compile and its renderer cost ~0.3 s). Outcomes do not depend on the order.
-    """
-    classes: dict[str, int] = {}
-    generators: dict[str, int] = {}
-    for trial, _, _ in tasks:
-        classes.setdefault(trial.category, len(classes))
-        generators.setdefault(trial.generator, len(generators))
-
-    def key(task: pool.Task) -> tuple:
-        t = task[0]
-        return (t.run_seed, t.fold, classes[t.category], t.occlusion, t.index, generators[t.generator])
-
-    return sorted(tasks, key=key)
+    return todo
 
 
 def _reusable(rows: dict[str, TrialRow]) -> TrialRow | None:

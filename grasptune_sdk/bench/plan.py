@@ -76,16 +76,22 @@ def row_key(row: dict, default_seed: int) -> tuple:
 
 
 def plan(config: EvalConfig) -> list[Trial]:
-    """All trials of a run: seed-major, then fold, generator, class, occlusion and index."""
+    """All trials of a run, in the order they run: seed-major, then fold, class, occlusion, index and generator.
+
+    A scene (class, occlusion, index) has the same seed for every generator, so with the generators innermost a
+    worker runs a scene's trials back to back and a class's scenes one after another: they share its compiled
+    model (a compile and its renderer cost ~0.3 s), the settled object and the placed occluder instead of
+    rebuilding them once per generator. Outcomes do not depend on the order.
+    """
     folds = config.folds or {"": config.classes}
     return [
         Trial(gen, cat, occ, i, episode_seed(s, cat, occ, i), s, fold)
         for s in config.seeds
         for fold, members in folds.items()
-        for gen in config.generators
         for cat in members
         for occ in config.occlusions
         for i in range(config.trials)
+        for gen in config.generators
     ]
 
 

@@ -136,3 +136,12 @@ def test_training_scenes_never_equal_evaluation_scenes():
     training = {training_seed(b, c, i, s) for b in range(3) for c in cats for i in range(400) for s in (0, 1)}
     assert len(training) > 0.99 * 3 * 5 * 400 * 2 and not (evaluation & training)
     assert min(training) >= 2**31 > max(evaluation)
+
+
+def test_the_plan_runs_class_by_class_with_a_scenes_generators_back_to_back():
+    cfg = EvalConfig(generators=("vgn", "oracle"), classes=("apple", "banana"), occlusions=(0.0, 0.4), trials=2)
+    trials = plan(cfg)
+    assert [t.category for t in trials] == ["apple"] * 8 + ["banana"] * 8
+    for a, b in zip(trials[::2], trials[1::2]):  # one scene, every generator, consecutively
+        assert (a.generator, b.generator) == ("vgn", "oracle")
+        assert (a.category, a.occlusion, a.index, a.seed) == (b.category, b.occlusion, b.index, b.seed)
