@@ -19,7 +19,7 @@ OUTCOME = ("admitted", "stable_hold", "reason", "phase", "refinement_steps", "fi
            "post_close_ready", "final_residual", "proposal", "n_proposals", "n_admitted")
 
 
-TIMING = ("wall_s", "trial_wall_s", "finished_at")
+from grasptune_sdk.bench.rows import TIMING_FIELDS as TIMING  # noqa: E402
 
 
 def load(run_dir: Path, typed: bool = False) -> dict[tuple, dict]:
@@ -35,15 +35,22 @@ def load(run_dir: Path, typed: bool = False) -> dict[tuple, dict]:
     return rows
 
 
-def main(a: str, b: str, every_field: bool = False) -> int:
-    ra, rb = load(Path(a), every_field), load(Path(b), every_field)
-    fields = sorted({f for r in [*ra.values(), *rb.values()] for f in r}) if every_field else OUTCOME
+def differences(ra: dict[tuple, dict], rb: dict[tuple, dict], fields=None) -> tuple[list[tuple], list[tuple]]:
+    """Keys in only one of two keyed row sets, and ``(key, field, a, b)`` for every differing field of the
+    keys in both (``fields``: the ones compared; default every field but timing)."""
     missing = sorted(set(ra) ^ set(rb), key=str)
     diffs = []
     for key in sorted(set(ra) & set(rb), key=str):
-        for field in fields:
+        names = fields if fields is not None else sorted((set(ra[key]) | set(rb[key])) - set(TIMING))
+        for field in names:
             if ra[key].get(field) != rb[key].get(field):
                 diffs.append((key, field, ra[key].get(field), rb[key].get(field)))
+    return missing, diffs
+
+
+def main(a: str, b: str, every_field: bool = False) -> int:
+    ra, rb = load(Path(a), every_field), load(Path(b), every_field)
+    missing, diffs = differences(ra, rb, None if every_field else OUTCOME)
     same = len(set(ra) & set(rb)) - len({d[0] for d in diffs})
     what = f"every field except {', '.join(TIMING)}" if every_field else ", ".join(OUTCOME)
     print(f"{a}: {len(ra)} rows; {b}: {len(rb)} rows; {same} identical on {what}")

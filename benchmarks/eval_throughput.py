@@ -29,6 +29,7 @@ from pathlib import Path
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+import compare_rows  # noqa: E402
 import sidebyside  # noqa: E402
 
 # main just before the issue-14 throughput work (pad-only tactile reads, one GL upload per model,
@@ -36,7 +37,6 @@ import sidebyside  # noqa: E402
 DEFAULT_BASELINE = "83068c7"
 WORKLOAD = dict(generators=("vgn", "oracle"), controllers=("raw", "scripted", "grasptune"),
                 occlusions=(0.0, 0.4), trials=1)
-TIMING = ("wall_s", "trial_wall_s", "finished_at")
 
 
 def serve_setup(world: str | None = None, classes: list[str] | None = None):
@@ -68,20 +68,11 @@ def serve_setup(world: str | None = None, classes: list[str] | None = None):
     return run_slice
 
 
-def row_key(row: dict) -> tuple:
-    return tuple(row.get(k) for k in ("generator", "category", "occlusion", "seed", "controller"))
-
-
 def compare(before: list[dict], after: list[dict]) -> list[str]:
     """Differences between two sets of rows (every field except timing), one line each."""
-    a = {row_key(r): r for r in before}
-    b = {row_key(r): r for r in after}
-    out = [f"only in one side: {k}" for k in sorted(set(a) ^ set(b), key=str)]
-    for k in sorted(set(a) & set(b), key=str):
-        for field in sorted((set(a[k]) | set(b[k])) - set(TIMING)):
-            if a[k].get(field) != b[k].get(field):
-                out.append(f"{k} {field}: {a[k].get(field)!r} != {b[k].get(field)!r}")
-    return out
+    keyed = [{tuple(r.get(k) for k in compare_rows.KEY): r for r in rows} for rows in (before, after)]
+    missing, diffs = compare_rows.differences(*keyed)
+    return [f"only in one side: {k}" for k in missing] + [f"{k} {f}: {a!r} != {b!r}" for k, f, a, b in diffs]
 
 
 def main() -> int:

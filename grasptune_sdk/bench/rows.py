@@ -16,6 +16,8 @@ from typing import Any
 from ..errors import InvalidInputError
 
 SCHEMA_VERSION = 1
+# seconds and clock stamps: never part of an outcome, so row comparisons (same code, other order, Ray) skip them
+TIMING_FIELDS = ("wall_s", "trial_wall_s", "finished_at")
 
 
 @dataclass(frozen=True)

@@ -11,9 +11,9 @@ import pytest
 from grasptune_sdk.bench import evaluate, ray_backend
 from grasptune_sdk.bench.config import EvalConfig
 from grasptune_sdk.bench.results import ResultsStore
+from grasptune_sdk.bench.rows import TIMING_FIELDS as TIMING
 from grasptune_sdk.errors import MissingDependencyError
 
-TIMING = ("wall_s", "trial_wall_s", "finished_at")  # what benchmarks/compare_rows.py ignores too
 CFG = EvalConfig(controllers=("raw", "scripted"), classes=("golf_ball", "lemon"), trials=1,
                  tactile_shape=(100, 175), seeds=(3,))  # oracle: 2 trials x 2 controllers = 4 rows
 INSTALL_HINT = "pip install 'grasptune[ray]'"

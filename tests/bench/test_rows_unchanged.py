@@ -13,9 +13,9 @@ from pathlib import Path
 from grasptune_sdk.bench import evaluate
 from grasptune_sdk.bench.config import EvalConfig
 from grasptune_sdk.bench.results import ResultsStore
+from grasptune_sdk.bench.rows import TIMING_FIELDS as TIMING
 
 FIXTURE = Path(__file__).parents[1] / "fixtures" / "rows_before_issue14.json"
-TIMING = ("wall_s", "trial_wall_s", "finished_at")
 KEY = ("generator", "category", "occlusion", "seed", "controller")
 
 
