@@ -123,11 +123,15 @@ class SimTactile:
         switched off, and its depth output is bit-identical to the full sensor's at a fraction of the cost.
         With no pad contact at all the maps are exactly zero and the taxel loop is skipped. A second
         ``mj_forward`` without sensors then restores every derived quantity (contacts, forces) of the full
-        model, so nothing else can tell that the read happened differently.
+        model, so nothing else can tell that the read happened differently. That second forward costs more
+        than it saves while the links touch nothing, so the filtered read runs only when the last physics step
+        left a finger link in contact (a choice of path, not of result: both give the same bits).
         """
         w = self._world
         m, d, ids = w.model, w.data, w.ids
         links = ids.finger_link_geoms
+        if not (d.ncon > 0 and np.isin(d.contact.geom[: d.ncon], links).any()):
+            return self.full_sensor_maps()
         contype, conaffinity = m.geom_contype[links].copy(), m.geom_conaffinity[links].copy()
         m.geom_contype[links] = 0
         m.geom_conaffinity[links] = 0
@@ -146,6 +150,19 @@ class SimTactile:
             maps = np.zeros(self.grid_shape, np.float32), np.zeros(self.grid_shape, np.float32)
         mujoco.mj_forward(m, d)  # sensors off: the full model's contacts and forces for anyone reading them
         return maps
+
+    def full_sensor_maps(self) -> tuple[np.ndarray, np.ndarray]:
+        """The reference the pad-only read must equal bit for bit: the native sensor with every collision on
+        (one plain ``mj_forward``, the read before issue 14). Slower; for tests and benchmarks."""
+        w = self._world
+        m, d = w.model, w.data
+        m.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+        try:
+            mujoco.mj_forward(m, d)
+        finally:
+            m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+        left, right = w.taxel_layouts
+        return left.extract(d.sensordata), right.extract(d.sensordata)
 
     def peek(self) -> TactileFrame:
         """The exact maps now, for observers (replays): no noise, no latency, and the episode's sensor noise

@@ -8,7 +8,6 @@ off by enough to put a finger link on the object or the table.
 
 import dataclasses
 
-import mujoco
 import numpy as np
 import pytest
 
@@ -19,18 +18,6 @@ from grasptune_sdk.sim import EpisodeSpec, SimWorld
 from grasptune_sdk.sim.tactile import SimTactile
 
 
-def full_sensor_maps(world: SimWorld) -> tuple[np.ndarray, np.ndarray]:
-    """The native sensor with every collision on: one plain ``mj_forward`` with sensors enabled."""
-    m, d = world.model, world.data
-    m.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
-    try:
-        mujoco.mj_forward(m, d)
-    finally:
-        m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
-    left, right = world.taxel_layouts
-    return left.extract(d.sensordata), right.extract(d.sensordata)
-
-
 @pytest.mark.parametrize("category,offset_mm", [("potted_meat_can", 14.0), ("banana", 10.0), ("apple", 18.0)])
 def test_pad_only_read_is_bit_identical_to_the_full_sensor(monkeypatch, category, offset_mm):
     counts = {"reads": 0, "touching": 0, "link_contacts": 0}
@@ -38,7 +25,7 @@ def test_pad_only_read_is_bit_identical_to_the_full_sensor(monkeypatch, category
 
     def checked(self):
         world = self._world
-        expected = full_sensor_maps(world)
+        expected = self.full_sensor_maps()
         ids, d = world.ids, world.data
         geoms = d.contact.geom[: d.ncon]
         counts["link_contacts"] += int(np.isin(geoms, ids.finger_link_geoms).any())
