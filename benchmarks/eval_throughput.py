@@ -29,7 +29,6 @@ from pathlib import Path
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import compare_rows  # noqa: E402
 import sidebyside  # noqa: E402
 
 # main just before the issue-14 throughput work (pad-only tactile reads, one GL upload per model,
@@ -70,6 +69,8 @@ def serve_setup(world: str | None = None, classes: list[str] | None = None):
 
 def compare(before: list[dict], after: list[dict]) -> list[str]:
     """Differences between two sets of rows (every field except timing), one line each."""
+    import compare_rows  # here, not at the top: the "before" child imports this module in an older tree
+
     keyed = [{tuple(r.get(k) for k in compare_rows.KEY): r for r in rows} for rows in (before, after)]
     missing, diffs = compare_rows.differences(*keyed)
     return [f"only in one side: {k}" for k in missing] + [f"{k} {f}: {a!r} != {b!r}" for k, f, a, b in diffs]
