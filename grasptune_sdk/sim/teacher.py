@@ -1,0 +1,95 @@
+"""A privileged demonstrator: the scripted controller with its pre-contact centring aimed by sim truth.
+
+The scripted controller centres a proposal before contact on what the wrist depth image shows *between* the
+open fingers (``depth_cues.py``). When a proposal is off by more than the pad overlap, most of the object lies
+outside that region and the rule under-corrects; in the hard world most of its failures end with the lateral
+residual at the +-15 mm envelope and the object touching neither finger (docs/results.md, issue 11).
+
+:class:`TruthCentredTeacher` replaces only that pre-contact rule: until a pad first touches, it drives the
+lateral residual toward where the true object geometry says the pads should be, at the full per-command rate,
+clipped to the envelope. Every other rule (contact balancing, pad centring, yaw, forward motion, the closure
+schedule's cues) is the scripted controller's. It reads simulator truth, so it is a *teacher* for
+demonstrations and an upper-bound measurement, never a deployable policy: it is not registered as a policy
+component, and what it records for training (observations, actions, the 8-d cue) is what the scripted
+controller records, from policy-visible inputs plus the teacher's own action.
+
+Frames: the proposal's TCP frame (x across the pad, y the closing axis, z the approach), metres.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+
+from ..controllers import ScriptedController
+from ..envelope import EnvelopeBounds
+from ..observation import STATE_RESIDUAL, Observation
+from ..protocols import PolicyOutput
+from ..types import SIM_ACTION_SCALE, ActionScale, GraspProposal, GripperSpec
+
+MIN_BAND_POINTS = 3  # fewer true surface points across the pads than this: no target, the scripted rule acts
+
+
+def lateral_target_m(points_base_m: np.ndarray, proposal: GraspProposal, gripper: GripperSpec,
+                     bounds: EnvelopeBounds) -> np.ndarray | None:
+    """Where the lateral residual ``(x_m, y_m)`` should go so that the pads straddle the true object.
+
+    ``points_base_m`` (N, 3) are true surface samples in the base frame. Of the points in the pads' band along
+    the approach (``|z| <= pad_length / 2`` in the proposal's TCP frame), the target x is the middle of their
+    x extent, and the target y the middle of the y extent of those within half a pad width of it, both clipped
+    to the envelope's lateral limit. None when fewer than ``MIN_BAND_POINTS`` points lie in the band.
+    """
+    R, t = proposal.pose[:3, :3], proposal.pose[:3, 3]
+    local = (np.asarray(points_base_m, dtype=np.float64) - t) @ R
+    band = np.abs(local[:, 2]) <= gripper.pad_length_m / 2.0
+    if band.sum() < MIN_BAND_POINTS:
+        return None
+    x = local[band, 0]
+    x_mid = 0.5 * (x.min() + x.max())
+    across = band & (np.abs(local[:, 0] - x_mid) <= gripper.pad_width_m / 2.0)
+    y = local[across, 1] if across.sum() >= MIN_BAND_POINTS else local[band, 1]
+    y_mid = 0.5 * (y.min() + y.max())
+    return np.clip(np.array([x_mid, y_mid]), -bounds.lateral_m, bounds.lateral_m)
+
+
+class TruthCentredTeacher:
+    """The scripted controller whose pre-contact lateral centring is aimed by sim truth (module docstring).
+
+    ``world`` is a :class:`~grasptune_sdk.sim.SimWorld` (its ``object_points_base()`` and gripper are read at
+    every pre-contact tick, so an object pushed during the approach is followed).
+    """
+
+    name: ClassVar[str] = "truth-centred"
+    refines: ClassVar[bool] = True
+
+    def __init__(self, world, scripted: ScriptedController | None = None, bounds: EnvelopeBounds | None = None,
+                 scale: ActionScale = SIM_ACTION_SCALE) -> None:
+        self.world = world
+        self.scripted = scripted or ScriptedController()
+        self.bounds = bounds or EnvelopeBounds()
+        self.scale = scale
+        self._proposal: GraspProposal | None = None
+        self._touched = False
+
+    def reset(self, proposal: GraspProposal) -> None:
+        self.scripted.reset(proposal)
+        self._proposal, self._touched = proposal, False
+
+    def act(self, obs: Observation) -> PolicyOutput:
+        out = self.scripted.act(obs)
+        f = obs.features
+        self._touched = self._touched or (f.left.area_px + f.right.area_px) > 0
+        if self._touched or self._proposal is None:
+            return out
+        target = lateral_target_m(self.world.object_points_base(), self._proposal, self.world.gripper.spec,
+                                  self.bounds)
+        if target is None:
+            return out
+        residual_m = obs.state[STATE_RESIDUAL][:2].astype(np.float64) * self.bounds.lateral_m
+        u = np.asarray(out.action, dtype=np.float64).copy()
+        u[:2] = np.clip((target - residual_m) / np.array([self.scale.x_m, self.scale.y_m]), -1.0, 1.0)
+        cue = None if out.cue is None else np.asarray(out.cue, dtype=np.float64).copy()
+        if cue is not None:
+            cue[:2] = u[:2]  # p_t's u_x, u_y are the teacher's own action (the scripted cue layout)
+        return PolicyOutput(u, cue)
