@@ -8,10 +8,11 @@ residual at the +-15 mm envelope and the object touching neither finger (docs/re
 :class:`TruthCentredTeacher` replaces only that pre-contact rule: until a pad first touches, it drives the
 lateral residual toward where the true object geometry says the pads should be, at the full per-command rate,
 clipped to the envelope. Every other rule (contact balancing, pad centring, yaw, forward motion, the closure
-schedule's cues) is the scripted controller's. It reads simulator truth, so it is a *teacher* for
-demonstrations and an upper-bound measurement, never a deployable policy: it is not registered as a policy
-component, and what it records for training (observations, actions, the 8-d cue) is what the scripted
-controller records, from policy-visible inputs plus the teacher's own action.
+schedule's cues) is the scripted controller's. It reads simulator truth, so it is a measuring instrument
+(``benchmarks/teacher_bound.py``: how much better pre-contact centring could gain under the envelope), never a
+deployable policy, and it is not registered as a policy component. Its step output has the scripted layout
+(action and 8-d cue), so it could serve as a demonstrator; it is not wired into ``grasptune collect``, because
+the bound it measured on the hard distribution is small (docs/results.md).
 
 Frames: the proposal's TCP frame (x across the pad, y the closing axis, z the approach), metres.
 """
@@ -26,7 +27,7 @@ from ..controllers import ScriptedController
 from ..envelope import EnvelopeBounds
 from ..observation import STATE_RESIDUAL, Observation
 from ..protocols import PolicyOutput
-from ..types import SIM_ACTION_SCALE, ActionScale, GraspProposal, GripperSpec
+from ..types import ActionScale, GraspProposal, GripperSpec
 
 MIN_BAND_POINTS = 3  # fewer true surface points across the pads than this: no target, the scripted rule acts
 
@@ -64,11 +65,11 @@ class TruthCentredTeacher:
     refines: ClassVar[bool] = True
 
     def __init__(self, world, scripted: ScriptedController | None = None, bounds: EnvelopeBounds | None = None,
-                 scale: ActionScale = SIM_ACTION_SCALE) -> None:
+                 scale: ActionScale | None = None) -> None:
         self.world = world
         self.scripted = scripted or ScriptedController()
         self.bounds = bounds or EnvelopeBounds()
-        self.scale = scale
+        self.scale = scale or world.arm.action_scale  # what one action unit moves, as the envelope applies it
         self._proposal: GraspProposal | None = None
         self._touched = False
 
