@@ -1,6 +1,6 @@
 """Two checkpoints of the same controller on the same trials: rates, their difference, and the discordant pairs.
 
-    python benchmarks/paired_runs.py RUN_A RUN_B [--controller grasptune]
+    python benchmarks/paired_runs.py RUN_A RUN_B [--controller grasptune] [--controller-b scripted] [--classes a,b]
 
 Both runs must have been made with the same generators, seeds and world (e.g. the final policy and its Stage III
 warm start, `grasptune eval ... --checkpoint stage3_warm.pt`). Prints held / admitted for each, the difference
@@ -31,8 +31,13 @@ def main() -> None:
     ap.add_argument("run_a", type=Path)
     ap.add_argument("run_b", type=Path)
     ap.add_argument("--controller", default="grasptune")
+    ap.add_argument("--controller-b", default=None, help="the controller of RUN_B (default: --controller)")
+    ap.add_argument("--classes", default="", help="only these classes, comma-separated (default: all)")
     args = ap.parse_args()
-    a, b = _held(args.run_a, args.controller), _held(args.run_b, args.controller)
+    a, b = _held(args.run_a, args.controller), _held(args.run_b, args.controller_b or args.controller)
+    if args.classes:
+        keep = set(args.classes.split(","))
+        a, b = ({k: v for k, v in held.items() if k[1] in keep} for held in (a, b))
     if set(a) != set(b):
         raise SystemExit(f"the runs' admitted trials differ ({len(a)} vs {len(b)}): not the same trials")
     ra, rb = Rate(len(a), sum(a.values())), Rate(len(b), sum(b.values()))
