@@ -52,7 +52,8 @@ def main(results_path: str, variants: dict[str, dict]) -> None:
     rows = [json.loads(line) for line in open(results_path) if line.strip()]
     config = json.loads((Path(results_path).parent / "run.json").read_text())
     raw = {(r["category"], r["seed"]): r for r in rows if r["controller"] == "raw" and r["admitted"]}
-    scripted = {(r["category"], r["seed"]): r["stable_hold"] for r in rows if r["controller"] == "scripted" and r["admitted"]}
+    scripted = {(r["category"], r["seed"]): r["stable_hold"] for r in rows
+                if r["controller"] == "scripted" and r["admitted"]}
     jobs = [(name, over, r) for name, over in variants.items() for r in raw.values()]
     held: dict[str, dict] = collections.defaultdict(dict)
     with mp.get_context("spawn").Pool(2, initializer=_init_worker,

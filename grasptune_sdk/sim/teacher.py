@@ -58,7 +58,9 @@ class TruthCentredTeacher:
     """The scripted controller whose pre-contact lateral centring is aimed by sim truth (module docstring).
 
     ``world`` is a :class:`~grasptune_sdk.sim.SimWorld` (its ``object_points_base()`` and gripper are read at
-    every pre-contact tick, so an object pushed during the approach is followed).
+    every pre-contact tick, so an object pushed during the approach is followed). ``bounds`` must be the
+    executing Refiner's envelope (both default to :class:`EnvelopeBounds`): the current residual is read back
+    from the observation's state, which the Refiner normalises by those bounds.
     """
 
     name: ClassVar[str] = "truth-centred"

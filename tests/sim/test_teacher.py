@@ -51,9 +51,11 @@ def test_teacher_moves_an_offset_proposal_back_over_the_object(small_world):
     first = teacher.act(obs)
     assert first.action[0] == pytest.approx(-1.0)  # 12 mm to go: the full per-command rate, toward the can
     assert np.asarray(first.cue)[:2] == pytest.approx(first.action[:2])  # p_t carries the teacher's action
+    out = first  # each observation is acted on once, the first one included
     while not refiner.done:
-        out = teacher.act(obs)
         obs = refiner.step(out.action, out.cue).obs
+        if not refiner.done:
+            out = teacher.act(obs)
     outcome = refiner.finish()
     assert outcome.final_residual[0] == pytest.approx(-0.012, abs=0.003)
     assert outcome.stable_hold, outcome.reason
