@@ -4,7 +4,8 @@
 ``noise_mm_max``, yaw up to ``noise_deg_max``), and returns the first refinement observation; ``step(action)`` applies one action through the Refiner's
 stepwise API and returns ``(next_obs | None, RewardInfo, done)``. When refinement ends, the episode is
 finished (final closure, lift, 3 s hold) inside the same call and the terminal fields are filled.
-Sim ground truth is used only for the terminal ``dropped`` flag, never for the observation.
+Sim ground truth is used for the terminal ``dropped`` flag and, through :meth:`RefineEnv.critic_features`, for
+a privileged critic's input; never for the observation.
 """
 
 from __future__ import annotations
@@ -111,6 +112,15 @@ class RefineEnv:
         )
         return None, info, True
 
+    def critic_features(self) -> np.ndarray:
+        """Sim truth about the current state for a privileged critic (:mod:`grasptune_sdk.sim.critic_truth`);
+        call it while an episode runs, on the state the last observation was taken in."""
+        from .sim.critic_truth import critic_features
+
+        assert self.refiner is not None and self.refiner.envelope is not None, "no episode is running"
+        env = self.refiner.envelope
+        return critic_features(self.world, env.proposal, env.residual, env.bounds)
+
 
 class MixedRefineEnv:
     """Several :class:`RefineEnv` in a fixed rotation: episode ``k`` comes from ``envs[pattern[k mod len]]``.
@@ -135,6 +145,9 @@ class MixedRefineEnv:
 
     def step(self, action: np.ndarray):
         return self.current.step(action)
+
+    def critic_features(self) -> np.ndarray:
+        return self.current.critic_features()
 
     @property
     def outcome(self) -> Outcome | None:

@@ -89,3 +89,15 @@ def test_mixed_env_follows_its_pattern(world):
     assert seen == ["apple", "apple", "lemon"] * 2 and a._episode == 4 and b._episode == 2
     with pytest.raises(ValueError, match="pattern"):
         MixedRefineEnv([a], pattern=(0, 1))
+
+
+def test_critic_features_describe_the_running_episode(world):
+    from grasptune_sdk.sim.critic_truth import CRITIC_FEATURES
+
+    env = RefineEnv(world, ("apple",), seed=3)
+    obs = None
+    while obs is None:
+        obs = env.reset()
+    p = env.critic_features()
+    assert p.shape == (len(CRITIC_FEATURES),) and p.dtype == np.float32 and np.all(np.isfinite(p))
+    assert p[CRITIC_FEATURES.index("friction")] == pytest.approx(world.scene.friction)

@@ -81,6 +81,21 @@ class ActorCritic(nn.Module):
         return self.mean(z)
 
 
+class PrivilegedCritic(nn.Module):
+    """``V(Z, p)``: a Tanh critic on Z and ``n_privileged`` sim-truth features (an asymmetric actor-critic).
+
+    Stage III only: the features come from the simulator (``RefineEnv.critic_features``), so this critic is
+    never part of a deployed checkpoint; the actor it trains still reads Z alone.
+    """
+
+    def __init__(self, z_dim: int, n_privileged: int, hidden: int = 256) -> None:
+        super().__init__()
+        self.net = nn.Sequential(_trunk(z_dim + n_privileged, hidden), _layer(hidden, 1, 1.0))
+
+    def forward(self, z: torch.Tensor, privileged: torch.Tensor) -> torch.Tensor:
+        return self.net(torch.cat([z, privileged], dim=-1)).squeeze(-1)
+
+
 def distill_loss(actor: ActorCritic, z: torch.Tensor, teacher_chunk: torch.Tensor, lambda_c: float = 0.5,
                  lambda_s: float = 0.1) -> torch.Tensor:
     """The warm-start objective for teacher chunks (B, H, 4); ``teacher_chunk[:, 0]`` is ``a0``."""

@@ -28,6 +28,10 @@ still poor, freedom later); ``teacher_coef`` -> ``teacher_final_coef`` weighs DA
 ``teacher(obs) -> action`` (the scripted controller) labels every state the policy itself visits, and the
 actor's mean is pulled toward that label by a squared error. It corrects the distilled policy on states the
 demonstrations never reached, which is where it falls below its teacher.
+
+``privileged_critic`` (off by default) replaces the critic ``V(Z)`` by ``V(Z, p)``
+(:class:`~.actor.PrivilegedCritic`), ``p`` being the environment's ``critic_features()``: sim truth about the
+object relative to the hand. The actor still reads Z alone and is what the checkpoint keeps.
 """
 
 from __future__ import annotations
@@ -46,6 +50,7 @@ import torch
 from torch.distributions import Normal, kl_divergence
 
 from ..errors import InvalidInputError
+from .actor import PrivilegedCritic
 from .checkpoint import load_checkpoint, save_checkpoint
 from .inputs import observation_tensors
 from .reward import RewardInfo, RewardWeights, step_reward
@@ -75,6 +80,7 @@ class PPOConfig:
     teacher_coef: float = 0.0  # weight of the DAgger relabelling loss (needs a teacher)
     teacher_final_coef: float | None = None  # anneal it linearly to this (None: fixed)
     critic_warmup_iters: int = 1
+    privileged_critic: bool = False  # V(Z, p) on the env's critic_features() instead of V(Z)
     normalize_reward: bool = True
     max_reset_tries: int = 20
     seed: int = 0
@@ -156,6 +162,31 @@ class PPOTrainer:
         self.critic_opt = torch.optim.Adam(a.critic.parameters(), lr=cfg.critic_lr, eps=1e-5)
         self.anchor = copy.deepcopy(a).requires_grad_(False).eval()  # pi_warm, frozen
         self.reward_scale = RunningStd(cfg.gamma)
+        self.privileged_critic: PrivilegedCritic | None = None
+        self._first_obs = None  # an episode already begun (sizing the privileged critic needs one)
+        if cfg.privileged_critic:
+            if not callable(getattr(self.env, "critic_features", None)):
+                raise InvalidInputError("env", type(self.env).__name__,
+                                        "an environment with critic_features() when privileged_critic is on")
+            # the feature count is the env's, read on its first episode, which training then continues
+            self._first_obs = self._reset()
+            n_priv = len(self.env.critic_features())
+            self.privileged_critic = PrivilegedCritic(self.encoder.config.z_dim, n_priv, a.config.hidden).train()
+            self.critic_opt = torch.optim.Adam(self.privileged_critic.parameters(), lr=cfg.critic_lr, eps=1e-5)
+
+    def _critic_input(self) -> torch.Tensor:
+        """The privileged features of the env's current state (1, P), or (1, 0) without a privileged critic."""
+        if self.privileged_critic is None:
+            return torch.zeros(1, 0)
+        return torch.from_numpy(np.asarray(self.env.critic_features(), dtype=np.float32)).unsqueeze(0)
+
+    def _value(self, z: torch.Tensor, p: torch.Tensor) -> torch.Tensor:
+        return self.actor.value(z) if self.privileged_critic is None else self.privileged_critic(z, p)
+
+    def _clipped_parameters(self) -> list[torch.nn.Parameter]:
+        """What the grad-norm clip spans: the actor-critic, and the privileged critic when there is one."""
+        extra = [] if self.privileged_critic is None else list(self.privileged_critic.parameters())
+        return list(self.actor.parameters()) + extra
 
     @torch.no_grad()
     def _z(self, obs) -> torch.Tensor:
@@ -175,15 +206,17 @@ class PPOTrainer:
 
     def _rollout(self, n: int, obs, ep: dict) -> tuple[dict, object]:
         z_buf = torch.zeros(n, self.encoder.config.z_dim)
+        p_buf: list[torch.Tensor] = []  # privileged critic features per step ((1, 0) each without one)
         act = np.zeros((n, 4), np.float32)
         label = np.zeros((n, 4), np.float32)  # the teacher's action on the policy's own state (DAgger)
         logp, val, rew, raw, done = (np.zeros(n) for _ in range(5))
         for t in range(n):
-            z = self._z(obs)
+            z, p = self._z(obs), self._critic_input()
             with torch.no_grad():
                 dist = self.actor.distribution(z)
                 a = dist.sample()
-                logp[t], val[t] = float(dist.log_prob(a).sum()), float(self.actor.value(z))
+                logp[t], val[t] = float(dist.log_prob(a).sum()), float(self._value(z, p))
+            p_buf.append(p)
             z_buf[t], act[t] = z[0], a[0].numpy()
             if self.teacher is not None:
                 label[t] = np.clip(self.teacher(obs), -1.0, 1.0)
@@ -202,9 +235,9 @@ class PPOTrainer:
             else:
                 obs = next_obs
         with torch.no_grad():
-            last_v = float(self.actor.value(self._z(obs)))
+            last_v = float(self._value(self._z(obs), self._critic_input()))
         adv, ret = gae(rew, val, done, last_v, self.config.gamma, self.config.gae_lambda)
-        buf = {"z": z_buf, "act": torch.from_numpy(act), "label": torch.from_numpy(label),
+        buf = {"z": z_buf, "p": torch.cat(p_buf), "act": torch.from_numpy(act), "label": torch.from_numpy(label),
                "logp": torch.from_numpy(logp).float(),
                "val": torch.from_numpy(val).float(), "adv": torch.from_numpy(adv).float(),
                "ret": torch.from_numpy(ret).float(), "raw_reward_mean": float(raw.mean())}
@@ -238,7 +271,7 @@ class PPOTrainer:
             stop = False
             for s in range(0, n, cfg.minibatch_size):
                 mb = perm[s:s + cfg.minibatch_size]
-                z, act = buf["z"][mb], buf["act"][mb]
+                z, act, priv = buf["z"][mb], buf["act"][mb], buf["p"][mb]
                 dist = a.distribution(z)
                 new_logp = dist.log_prob(act).sum(-1)
                 logratio = new_logp - buf["logp"][mb]
@@ -247,7 +280,7 @@ class PPOTrainer:
                 if len(mb) > 1:
                     adv = (adv - adv.mean()) / (adv.std() + 1e-8)
                 pg = torch.max(-adv * ratio, -adv * ratio.clamp(1 - cfg.clip_coef, 1 + cfg.clip_coef)).mean()
-                v = a.value(z)
+                v = self._value(z, priv)
                 v_clip = buf["val"][mb] + (v - buf["val"][mb]).clamp(-cfg.clip_coef, cfg.clip_coef)
                 v_loss = 0.5 * torch.max((v - buf["ret"][mb]) ** 2, (v_clip - buf["ret"][mb]) ** 2).mean()
                 ent = dist.entropy().sum(-1).mean()
@@ -260,7 +293,7 @@ class PPOTrainer:
                 self.actor_opt.zero_grad(set_to_none=True)
                 self.critic_opt.zero_grad(set_to_none=True)
                 loss.backward()
-                torch.nn.utils.clip_grad_norm_(a.parameters(), cfg.max_grad_norm)
+                torch.nn.utils.clip_grad_norm_(self._clipped_parameters(), cfg.max_grad_norm)
                 self.critic_opt.step()
                 if actor_on:
                     self.actor_opt.step()
@@ -285,7 +318,8 @@ class PPOTrainer:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         ep = {"ret": 0.0, "returns": [], "success": []}
-        iterations, obs, done_steps = [], self._reset(), 0
+        first, self._first_obs = self._first_obs, None
+        iterations, obs, done_steps = [], first if first is not None else self._reset(), 0
         n_iters = math.ceil(cfg.total_steps / cfg.n_steps)
         with progress("Stage III PPO", cfg.total_steps, show_progress) as advance:
             for it in range(n_iters):

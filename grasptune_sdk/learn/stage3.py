@@ -53,6 +53,9 @@ RECIPES: dict[str, PPOConfig] = {
     # from RL fine-tuning of pretrained policies)
     "relabel": PPOConfig(critic_warmup_iters=2, anchor_coef=3.0, anchor_final_coef=0.3, teacher_coef=1.0,
                          teacher_final_coef=0.1),
+    # relabel with an asymmetric critic V(Z, p) on sim truth (sim/critic_truth.py): the last candidate
+    "privileged": PPOConfig(critic_warmup_iters=2, anchor_coef=3.0, anchor_final_coef=0.3, teacher_coef=1.0,
+                            teacher_final_coef=0.1, privileged_critic=True),
 }
 DEFAULT_RECIPE = "relabel"
 PROBE_EPISODES = 60

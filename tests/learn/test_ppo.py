@@ -167,3 +167,50 @@ def test_learning_record_csv_and_png(fresh_ckpt, tmp_path):
     assert [int(r["iteration"]) for r in rows] == [0, 1] and rows[0]["held"] == "4" and rows[0]["episodes"] == "4"
     assert float(rows[0]["success_low"]) < 1.0 == float(rows[0]["success_high"])
     assert result.curves_png.stat().st_size > 10_000
+
+
+class HiddenCoinEnv(FakeEnv):
+    """Each episode's terminal reward is +1 or -1 by a coin the observation never shows; critic_features()
+    shows it (the sim truth a privileged critic reads)."""
+
+    def __init__(self):
+        super().__init__()
+        self.rng, self.coin = np.random.default_rng(0), 0.0
+
+    def reset(self):
+        obs = super().reset()
+        if obs is not None:
+            self.coin = float(self.rng.choice([-1.0, 1.0]))
+        return obs
+
+    def step(self, action):
+        obs, _, done = super().step(action)
+        return obs, (self.coin if done else 0.0), done
+
+    def critic_features(self):
+        return np.array([self.coin, 0.5], dtype=np.float32)
+
+
+def _final_value_loss(ckpt, tmp_path, privileged: bool) -> float:
+    torch.manual_seed(0)
+    cfg = PPOConfig(total_steps=1536, n_steps=256, update_epochs=4, normalize_reward=False,
+                    privileged_critic=privileged)
+    trainer = PPOTrainer(ckpt, HiddenCoinEnv, cfg)
+    result = trainer.train(tmp_path / f"p{privileged}", show_progress=False)
+    loaded = load_checkpoint(result.checkpoint, ("actor",))
+    assert set(loaded.modules) == {"encoder", "actor"}  # the privileged critic never enters the checkpoint
+    return float(np.mean([it["v_loss"] for it in result.iterations[-2:]]))
+
+
+def test_privileged_critic_predicts_what_the_observation_hides(fresh_ckpt, tmp_path):
+    plain = _final_value_loss(fresh_ckpt, tmp_path, privileged=False)
+    privileged = _final_value_loss(fresh_ckpt, tmp_path, privileged=True)
+    assert plain > 0.2  # V(Z) cannot see the coin: it predicts about the mean, 0, against returns of +-0.93..1
+    assert privileged < 0.3 * plain, (plain, privileged)
+
+
+def test_privileged_critic_needs_critic_features(fresh_ckpt):
+    from grasptune_sdk.errors import InvalidInputError
+
+    with pytest.raises(InvalidInputError, match="critic_features"):
+        PPOTrainer(fresh_ckpt, FakeEnv, PPOConfig(privileged_critic=True))
