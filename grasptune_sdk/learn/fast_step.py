@@ -33,12 +33,12 @@ def _norm(layer: nn.LayerNorm) -> tuple[tuple[int, ...], torch.Tensor, torch.Ten
 
 
 class _Tokens:
-    """Both :class:`PatchTokenizer` s (depth; tactile, shared by the fingers) from one convolution.
+    """Both :class:`PatchTokenizer` s (depth; tactile, shared by the fingers) from one grouped convolution.
 
-    The conv runs once on the depth map and the two tactile maps stacked, with the depth and tactile
-    kernels stacked as 2d output channels; each map then keeps its own tokenizer's channels. Every output
-    is the same patch-times-kernel sum as in the two separate convs (checked bit for bit by the tests),
-    for one kernel launch instead of two.
+    Each sample's depth, left and right maps are the three input channels of one conv with ``groups=3`` whose
+    kernels are the depth kernel, then the tactile kernel twice: every output is the same patch-times-kernel
+    sum as in the two separate convs (checked bit for bit by the tests), for one kernel launch instead of two
+    and no channels computed only to be dropped.
     """
 
     def __init__(self, depth: PatchTokenizer, tactile: PatchTokenizer) -> None:
@@ -46,19 +46,21 @@ class _Tokens:
         if (d_conv.kernel_size, d_conv.stride, d_conv.padding) != (t_conv.kernel_size, t_conv.stride, t_conv.padding):
             raise ValueError("ActorStep needs the depth and tactile tokenizers to share their patch geometry")
         self.width = d_conv.out_channels
-        self.weight = torch.cat([d_conv.weight, t_conv.weight])
-        self.bias = torch.cat([d_conv.bias, t_conv.bias])
+        self.weight = torch.cat([d_conv.weight, t_conv.weight, t_conv.weight]).detach().clone()
+        self.bias = torch.cat([d_conv.bias, t_conv.bias, t_conv.bias]).detach().clone()
         self.stride, self.padding = d_conv.stride, d_conv.padding
         self.pos = (depth.pos, tactile.pos)
         self.norm = (_norm(depth.norm), _norm(tactile.norm))
 
-    def __call__(self, depth: torch.Tensor, tactile: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Normalised depth (B, 64, 64) and tactile (2B, 64, 64) maps -> tokens (B, T, d), (2B, T, d)."""
+    def __call__(self, depth: torch.Tensor, left: torch.Tensor, right: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Normalised depth, left and right maps (B, 64, 64) -> tokens (B, T, d) and (2B, T, d) (left rows,
+        then right rows, as the tactile tokenizer sees ``cat([left, right])``)."""
         b, d = depth.shape[0], self.width
-        maps = torch.cat([depth, tactile]).unsqueeze(1)
-        t = F.conv2d(maps, self.weight, self.bias, self.stride, self.padding)
-        v = F.layer_norm(t[:b, :d].flatten(2).transpose(1, 2) + self.pos[0], *self.norm[0])
-        u = F.layer_norm(t[b:, d:].flatten(2).transpose(1, 2) + self.pos[1], *self.norm[1])
+        t = F.conv2d(torch.stack([depth, left, right], dim=1), self.weight, self.bias, self.stride, self.padding,
+                     groups=3)  # (B, 3d, h, w)
+        tactile = t[:, d:].unflatten(1, (2, d)).transpose(0, 1).reshape(2 * b, d, -1)  # (2B, d, T)
+        v = F.layer_norm(t[:, :d].flatten(2).transpose(1, 2) + self.pos[0], *self.norm[0])
+        u = F.layer_norm(tactile.transpose(1, 2) + self.pos[1], *self.norm[1])
         return v, u
 
 
@@ -152,7 +154,8 @@ class ActorStep:
         x = ((state - self.state_mean) / self.state_std).clamp(-CLIP, CLIP)
         film, *query_state = self.state_mlps(x)
         v, both = self.tokens(((depth - self.depth_mean) / self.depth_std).clamp(-CLIP, CLIP),
-                              (torch.cat([tactile_left, tactile_right], dim=0) / self.tactile_scale).clamp(-CLIP, CLIP))
+                              (tactile_left / self.tactile_scale).clamp(-CLIP, CLIP),
+                              (tactile_right / self.tactile_scale).clamp(-CLIP, CLIP))
         u_l, u_r = both[:b], both[b:]
         u = torch.cat([u_l, u_r], dim=1)
         s_l, s_r = u_l.mean(1), u_r.mean(1)
