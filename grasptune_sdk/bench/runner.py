@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from ..bank import select
+from ..envelope import EnvelopeBounds
 from ..execution import ExecutionTiming
 from ..observers import Observers
 from ..plugins import build_registry, get_plugin_manager
@@ -86,15 +87,17 @@ class TrialWorker:
         }
         return admitted, info
 
-    def execute(self, trial: Trial, policy, proposal: GraspProposal, observer=None) -> Outcome:
+    def execute(self, trial: Trial, policy, proposal: GraspProposal, observer=None,
+                bounds: EnvelopeBounds | None = None) -> Outcome:
         """One episode of ``trial`` on a freshly reset world, reported to the plugins' observer hooks and to
-        ``observer`` (an object with ``@hookimpl`` methods, e.g. a replay recorder) when given."""
+        ``observer`` (an object with ``@hookimpl`` methods, e.g. a replay recorder) when given. ``bounds``
+        replaces the paper's envelope (for measuring what another envelope would allow; runs never pass it)."""
         from ..sim import EpisodeSpec
 
         scene = self.world.reset(EpisodeSpec(category=trial.category, seed=trial.seed, occlusion=trial.occlusion))
         refiner = Refiner(self.world.arm, self.tactile, policy, self.world.camera,
                           grip_force_n=scene.grip_force_n, judge=self.world.judge_hold, timing=self.timing,
-                          observers=self.observers)
+                          observers=self.observers, bounds=bounds)
         with self.observers.attached(observer):
             return refiner.execute(proposal)
 
