@@ -79,7 +79,8 @@ def main() -> None:
         rows = rows[:args.limit]
     from rich.progress import track
 
-    with mp.get_context("spawn").Pool(args.workers, initializer=_init, initargs=(config, str(args.run), args.lateral_mm / 1e3)) as pool:
+    init_args = (config, str(args.run), args.lateral_mm / 1e3)
+    with mp.get_context("spawn").Pool(args.workers, initializer=_init, initargs=init_args) as pool:
         res = list(track(pool.imap_unordered(_run, rows, chunksize=2), total=len(rows), description="trials"))
     if args.out:
         args.out.write_text("".join(json.dumps(r) + "\n" for r in res))

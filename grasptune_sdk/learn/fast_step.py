@@ -46,13 +46,14 @@ class _Tokens:
         if (d_conv.kernel_size, d_conv.stride, d_conv.padding) != (t_conv.kernel_size, t_conv.stride, t_conv.padding):
             raise ValueError("ActorStep needs the depth and tactile tokenizers to share their patch geometry")
         self.width = d_conv.out_channels
-        self.weight = torch.cat([d_conv.weight, t_conv.weight, t_conv.weight]).detach().clone()
-        self.bias = torch.cat([d_conv.bias, t_conv.bias, t_conv.bias]).detach().clone()
+        self.weight = torch.cat([d_conv.weight, t_conv.weight, t_conv.weight]).detach()  # cat copies
+        self.bias = torch.cat([d_conv.bias, t_conv.bias, t_conv.bias]).detach()
         self.stride, self.padding = d_conv.stride, d_conv.padding
         self.pos = (depth.pos, tactile.pos)
         self.norm = (_norm(depth.norm), _norm(tactile.norm))
 
-    def __call__(self, depth: torch.Tensor, left: torch.Tensor, right: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    def __call__(self, depth: torch.Tensor, left: torch.Tensor,
+                 right: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Normalised depth, left and right maps (B, 64, 64) -> tokens (B, T, d) and (2B, T, d) (left rows,
         then right rows, as the tactile tokenizer sees ``cat([left, right])``)."""
         b, d = depth.shape[0], self.width

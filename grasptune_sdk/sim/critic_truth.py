@@ -11,9 +11,10 @@ each entry scaled to about unit range:
 
 * the object's centre of mass in the *current* TCP frame (x across the pad, y the closing axis, z the
   approach), over 30 mm;
-* what is left of the lateral correction the true geometry asks for (``lateral_target_m`` minus the current
-  lateral residual), over the envelope's lateral limit; zeros when too little of the object lies in the pads'
-  band for a target;
+* what is left of the lateral correction the true geometry asks for, as far as the envelope allows it
+  (``lateral_target_m``, which clips the target to the envelope, minus the current lateral residual), over the
+  envelope's lateral limit; zeros when too little of the object lies in the pads' band for a target (how far
+  the object lies past the envelope shows in the centre-of-mass entries);
 * the object's sliding friction coefficient, its mass over 0.5 kg;
 * whether each finger touches the object (0 / 1), and the object's rise above its rest height over 5 cm.
 """
