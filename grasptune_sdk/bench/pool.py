@@ -5,7 +5,9 @@ A Python exception inside a trial never reaches here (the runner turns it into e
 ``ProcessPoolExecutor``. Then every trial that was in flight is rerun once, each alone in a fresh process,
 so the one that crashes is identified; if it crashes again it is recorded as an error row with the exit
 signal as its reason, and the run goes on with a fresh pool. At most ``workers`` trials are in flight at a
-time, so "in flight" is exact. Workers exit when the parent dies, so an interrupted run leaves none behind.
+time, so "in flight" is exact, and a worker that frees up takes a trial of the object class it ran last
+(:mod:`~grasptune_sdk.bench.dispatch`: a class change costs a model compile). Workers exit when the parent
+dies, so an interrupted run leaves none behind.
 """
 
 from __future__ import annotations
@@ -15,13 +17,13 @@ import os
 import signal
 import threading
 import time
-from collections import deque
 from dataclasses import dataclass
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Callable
 
 from . import runner
+from .dispatch import ClassQueue, task_class
 from .plan import Trial
 from .rows import TrialRow
 
@@ -45,6 +47,11 @@ def _watch_parent(parent_pid: int, period_s: float = 1.0) -> None:
 def _initializer(init: Callable, *init_args) -> None:
     _watch_parent(os.getppid())
     init(*init_args)
+
+
+def _run_tagged(run: Callable, *task) -> tuple[int, list[TrialRow]]:
+    """``run(*task)`` in a worker, with the worker's pid: the parent learns which worker is free again."""
+    return os.getpid(), run(*task)
 
 
 @dataclass(frozen=True)
@@ -71,7 +78,7 @@ def run_in_process(tasks: list[Task], init_args: tuple, on_rows: OnRows, fns: Wo
 def run_pool(tasks: list[Task], workers: int, init_args: tuple, on_rows: OnRows,
              log: Callable[[str], None] = print, fns: WorkerFns = DEFAULT_FNS) -> None:
     """Run every task in ``workers`` processes, surviving hard worker crashes (see the module doc)."""
-    queue: deque[Task] = deque(tasks)
+    queue = ClassQueue(tasks)
     while queue:
         suspects = _run_until_broken(queue, workers, init_args, on_rows, fns)
         if suspects:
@@ -80,26 +87,32 @@ def run_pool(tasks: list[Task], workers: int, init_args: tuple, on_rows: OnRows,
             on_rows(run_isolated(task, init_args, fns))
 
 
-def _run_until_broken(queue: deque[Task], workers: int, init_args: tuple, on_rows: OnRows,
+def _run_until_broken(queue: ClassQueue, workers: int, init_args: tuple, on_rows: OnRows,
                       fns: WorkerFns) -> list[Task]:
     """Drain ``queue`` through one pool; returns the tasks in flight when the pool broke (else [])."""
     with ProcessPoolExecutor(max_workers=workers, mp_context=_CTX, initializer=_initializer,
                              initargs=(fns.init, *init_args)) as pool:
         inflight: dict[Future, Task] = {}
+        last_class: dict[int, str] = {}  # worker pid -> class of the task it finished last
+        free: list[int | None] = []  # pids known to be idle (at most `workers` tasks are in flight)
         while queue or inflight:
             while queue and len(inflight) < workers:
-                task = queue.popleft()
+                pid = free.pop() if free else None  # None: a worker that has not finished a task yet
+                busy = {c for p, c in last_class.items() if p != pid} | {task_class(t) for t in inflight.values()}
+                task = queue.take(last_class.get(pid) if pid is not None else None, busy)
                 try:
-                    inflight[pool.submit(fns.run, *task)] = task
+                    inflight[pool.submit(_run_tagged, fns.run, *task)] = task
                 except BrokenProcessPool:  # broke between two submissions: this task never ran
-                    queue.appendleft(task)
+                    queue.put_back(task)
                     return _salvage(inflight, on_rows)
             done, _ = wait(inflight, return_when=FIRST_COMPLETED)
             if any(isinstance(f.exception(), BrokenProcessPool) for f in done):
                 return _salvage(inflight, on_rows)
             for fut in done:
-                on_rows(fut.result())
-                del inflight[fut]
+                pid, rows = fut.result()
+                last_class[pid] = task_class(inflight.pop(fut))
+                free.append(pid)
+                on_rows(rows)
     return []
 
 
@@ -109,7 +122,7 @@ def _salvage(inflight: dict[Future, Task], on_rows: OnRows) -> list[Task]:
     lost = []
     for fut, task in inflight.items():
         if fut.exception() is None:
-            on_rows(fut.result())
+            on_rows(fut.result()[1])
         else:
             lost.append(task)
     return lost

@@ -59,3 +59,25 @@ def test_in_process_runs_in_order(tmp_path):
     got = []
     pool.run_in_process(tasks("apple", n=3), (str(tmp_path),), got.extend, FNS)
     assert [r.trial for r in got] == [0, 0, 1, 1, 2, 2] and {r.reason for r in got} == {f"pid {os.getpid()}"}
+
+
+def sleepy_run(trial, controllers, recorded):
+    import time
+
+    time.sleep(0.05)  # long enough that both workers are busy most of the time
+    return [TrialRow(trial.generator, trial.category, c, trial=trial.index, reason=f"pid {os.getpid()}")
+            for c in controllers]
+
+
+def test_free_workers_stay_on_their_class(tmp_path):
+    """Six classes of four trials on two workers: each class runs on one worker, except at most one class
+    that the worker which finished first shares at the very end (handing trials out in plan order instead
+    puts most classes on both workers)."""
+    got = []
+    cats = [f"class{k}" for k in range(6)]
+    pool.run_pool(tasks(*cats, n=4), 2, (str(tmp_path),), got.extend, lambda m: None,
+                  pool.WorkerFns(init=fake_init, run=sleepy_run, crashed=crash_rows))
+    assert sorted((r.category, r.trial) for r in got if r.controller == "raw") == [(c, i) for c in cats for i in range(4)]
+    workers_of = {c: {r.reason for r in got if r.category == c} for c in cats}
+    assert len({r.reason for r in got}) == 2  # both workers did work
+    assert sum(len(w) for w in workers_of.values()) <= len(cats) + 1, workers_of

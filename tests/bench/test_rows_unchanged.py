@@ -10,6 +10,8 @@ command stored in it, and say so.
 import json
 from pathlib import Path
 
+import pytest
+
 from grasptune_sdk.bench import evaluate
 from grasptune_sdk.bench.config import EvalConfig
 from grasptune_sdk.bench.results import ResultsStore
@@ -19,13 +21,15 @@ FIXTURE = Path(__file__).parents[1] / "fixtures" / "rows_before_issue14.json"
 KEY = ("generator", "category", "occlusion", "seed", "controller")
 
 
-def test_a_small_run_reproduces_the_rows_written_before_the_throughput_work(tmp_path):
+@pytest.mark.parametrize("workers", [0, pytest.param(2, marks=pytest.mark.slow)])
+def test_a_small_run_reproduces_the_rows_written_before_the_throughput_work(tmp_path, workers):
+    """In this process, and (slow tier) in two worker processes that take trials by class affinity."""
     expected = {tuple(r[k] for k in KEY): r for r in json.loads(FIXTURE.read_text())["rows"]}
     config = EvalConfig(generators=("oracle", "vgn"), controllers=("raw", "scripted", "grasptune"),
                         classes=("banana", "lemon"), occlusions=(0.0, 0.4), trials=1)
     store = ResultsStore(tmp_path)
     store.open_run(config.to_json(), resume=False)
-    assert evaluate.run(config, store, evaluate.Execution(workers=0), log=lambda *a: None) == 8
+    assert evaluate.run(config, store, evaluate.Execution(workers=workers), log=lambda *a: None) == 8
     got = {tuple(r[k] for k in KEY): r for r in store.rows()}
     assert set(got) == set(expected) and len(got) == 24
     for key, want in expected.items():
