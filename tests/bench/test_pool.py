@@ -70,14 +70,14 @@ def sleepy_run(trial, controllers, recorded):
 
 
 def test_free_workers_stay_on_their_class(tmp_path):
-    """Six classes of four trials on two workers: each class runs on one worker, except at most one class
-    that the worker which finished first shares at the very end (handing trials out in plan order instead
-    puts most classes on both workers)."""
+    """Eight classes of four trials on two workers: each class runs on one worker, except the first two
+    (the worker that starts first may take both queued trials before its twin is up) and one that the worker
+    which finishes first shares at the very end. Handing trials out in plan order puts every class on both."""
     got = []
-    cats = [f"class{k}" for k in range(6)]
+    cats = [f"class{k}" for k in range(8)]
     pool.run_pool(tasks(*cats, n=4), 2, (str(tmp_path),), got.extend, lambda m: None,
                   pool.WorkerFns(init=fake_init, run=sleepy_run, crashed=crash_rows))
     assert sorted((r.category, r.trial) for r in got if r.controller == "raw") == [(c, i) for c in cats for i in range(4)]
     workers_of = {c: {r.reason for r in got if r.category == c} for c in cats}
     assert len({r.reason for r in got}) == 2  # both workers did work
-    assert sum(len(w) for w in workers_of.values()) <= len(cats) + 1, workers_of
+    assert sum(len(w) for w in workers_of.values()) <= len(cats) + 3, workers_of
