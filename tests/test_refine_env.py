@@ -101,3 +101,30 @@ def test_critic_features_describe_the_running_episode(world):
     p = env.critic_features()
     assert p.shape == (len(CRITIC_FEATURES),) and p.dtype == np.float32 and np.all(np.isfinite(p))
     assert p[CRITIC_FEATURES.index("friction")] == pytest.approx(world.scene.friction)
+
+
+def test_truth_relabel_labels_come_from_the_truth_teacher_of_the_running_episode(world):
+    from grasptune_sdk.controllers import ScriptedController
+    from grasptune_sdk.learn.stage3 import _TruthTeacher
+    from grasptune_sdk.sim.teacher import TruthCentredTeacher
+
+    env = RefineEnv(world, ("apple", "lemon"), seed=3)
+    labeller = _TruthTeacher(env)
+    differs = 0
+    for _ in range(4):
+        obs = None
+        while obs is None:
+            obs = env.reset()
+        label = labeller(obs)
+        reference = TruthCentredTeacher(world)
+        reference.reset(env.refiner.proposal)
+        assert label == pytest.approx(np.asarray(reference.act(obs).action, dtype=np.float32))
+        scripted = ScriptedController()
+        scripted.reset(env.refiner.proposal)
+        differs += not np.allclose(label, scripted.act(obs).action)
+        done = False
+        while not done:  # the episode runs on the labels, so the next one starts from a fresh touch memory
+            obs, _, done = env.step(label)
+            if not done:
+                label = labeller(obs)
+    assert differs >= 1  # 0-30 mm oracle errors: the truth aims the pre-contact centring elsewhere

@@ -45,7 +45,8 @@ def train(
     stage3_recipe: str = typer.Option("relabel", help="Stage III PPO recipe: relabel (annealed anchor, value "
                                       "warm-up, DAgger relabelling by the scripted teacher), annealed (the same "
                                       "without relabelling), privileged (relabel with a critic that also reads sim "
-                                      "truth) or anchored (v4's fixed anchor)."),
+                                      "truth), truth-relabel (relabel with labels from the teacher that knows where "
+                                      "the object is) or anchored (v4's fixed anchor)."),
 ) -> None:
     """Train GraspTune: Stage I encoder, Stage II diffusion, Stage III distillation and PPO in closed loop."""
     from grasptune_sdk.bench.categories import available_categories

@@ -56,7 +56,12 @@ RECIPES: dict[str, PPOConfig] = {
     # relabel with an asymmetric critic V(Z, p) on sim truth (sim/critic_truth.py): the last candidate
     "privileged": PPOConfig(critic_warmup_iters=2, anchor_coef=3.0, anchor_final_coef=0.3, teacher_coef=1.0,
                             teacher_final_coef=0.1, privileged_critic=True),
+    # relabel with the labels of the privileged teacher (the paper's distillation from a privileged teacher):
+    # the truth-centred scripted controller, sim/teacher.py
+    "truth-relabel": PPOConfig(critic_warmup_iters=2, anchor_coef=3.0, anchor_final_coef=0.3, teacher_coef=1.0,
+                               teacher_final_coef=0.1),
 }
+TRUTH_LABELLED = frozenset({"truth-relabel"})  # recipes whose DAgger labels come from the truth-centred teacher
 DEFAULT_RECIPE = "relabel"
 PROBE_EPISODES = 60
 
@@ -101,6 +106,31 @@ class _ScriptedTeacher:
 
     def __call__(self, obs) -> np.ndarray:
         return np.asarray(self.controller.act(obs).action, dtype=np.float32)
+
+
+class _TruthTeacher:
+    """The DAgger labeller of the ``truth-relabel`` recipe: :class:`~grasptune_sdk.sim.teacher.TruthCentredTeacher`
+    (the scripted controller with its pre-contact centring aimed by sim truth) on the policy's own observation,
+    in the world and for the proposal of the episode that produced it. Sim truth reaches only the labels, never
+    the actor's input, so the trained actor stays deployable."""
+
+    def __init__(self, env) -> None:
+        self.env = env  # a RefineEnv or MixedRefineEnv, mid-episode whenever the trainer asks for a label
+        self._teachers: dict[int, object] = {}  # id(world) -> its teacher
+        self._proposal = None
+
+    def __call__(self, obs) -> np.ndarray:
+        from ..sim.teacher import TruthCentredTeacher
+
+        env = getattr(self.env, "current", self.env)
+        proposal = env.refiner.proposal
+        teacher = self._teachers.get(id(env.world))
+        if teacher is None:
+            teacher = self._teachers[id(env.world)] = TruthCentredTeacher(env.world)
+        if proposal is not self._proposal:  # a new episode: the teacher's touch memory starts afresh
+            teacher.reset(proposal)
+            self._proposal = proposal
+        return np.asarray(teacher.act(obs).action, dtype=np.float32)
 
 
 def _env(world, classes: tuple[str, ...], source: EpisodeSource, seed: int, tactile: str = "sim-indentation"):
@@ -156,7 +186,8 @@ def run_stage3(warm_checkpoint: str | os.PathLike[str], out_dir: str | os.PathLi
         from ..refine_env import MixedRefineEnv
 
         env = MixedRefineEnv(envs, pattern)
-        teacher = _ScriptedTeacher() if cfg.uses_teacher else None
+        teacher = None if not cfg.uses_teacher else _TruthTeacher(env) if recipe in TRUTH_LABELLED \
+            else _ScriptedTeacher()
         warm = probe(warm_checkpoint, worlds["hard"], classes, probe_episodes, seed)
         result = PPOTrainer(warm_checkpoint, lambda: env, cfg, teacher=teacher).train(out, show_progress)
         final = probe(result.checkpoint, worlds["hard"], classes, probe_episodes, seed)
