@@ -1,9 +1,9 @@
 """Running the same trials as Ray tasks on Ray actors (one simulated world per actor): ``--ray ADDRESS``.
 
 ``ADDRESS`` is what ``ray.init(address=...)`` takes (``auto``, ``ray://host:10001``, ``host:6379``), or
-``local`` to start a private single-machine cluster for this run (tests, trying it out). Scheduling is
-Ray's own :class:`ray.util.ActorPool`; rows come back to this process, which appends them to
-``results.jsonl`` exactly as a local run does. Because every trial depends only on its seed and proposal,
+``local`` to start a private single-machine cluster for this run (tests, trying it out). Each idle actor
+takes a trial of the object class it ran last, as local workers do (:mod:`~grasptune_sdk.bench.dispatch`).
+Rows come back to this process, which appends them to ``results.jsonl`` exactly as a local run does. Because every trial depends only on its seed and proposal,
 the outcomes equal a local run's. An actor that dies (segfault, node lost) loses its in-flight trials:
 each is rerun once on a fresh actor, alone, and recorded as an error row if that actor dies too.
 Cluster nodes need GraspTune installed in the same Python environment as the driver.
@@ -16,6 +16,7 @@ from typing import Callable
 
 from ..errors import InvalidInputError, MissingDependencyError
 from . import runner
+from .dispatch import ClassQueue, task_class
 from .pool import OnRows, Task
 
 RUNTIME_ENV = {"env_vars": {"MUJOCO_GL": "egl", "OMP_NUM_THREADS": "1"}}
@@ -24,7 +25,6 @@ RUNTIME_ENV = {"env_vars": {"MUJOCO_GL": "egl", "OMP_NUM_THREADS": "1"}}
 def _ray():
     try:
         import ray
-        from ray.util import ActorPool  # noqa: F401  (checks the util package is there too)
     except ImportError as exc:
         raise MissingDependencyError("ray[default]", "ray", "--ray (evaluation on a Ray cluster)") from exc
     return ray
@@ -75,20 +75,36 @@ def run_ray(tasks: list[Task], address: str, n_actors: int | None, init_args: tu
 
 
 def _first_pass(ray, actor_cls, tasks: list[Task], n: int, init_args: tuple, on_rows: OnRows) -> list[Task]:
-    from ray.util import ActorPool
-
-    pool = ActorPool([actor_cls.remote(*init_args) for _ in range(n)])
-    waiting = {task[0].key: task for task in tasks}
-    for task in tasks:
-        pool.submit(lambda actor, t: actor.run_trial.remote(*t), task)
-    while pool.has_next():
+    """Every idle actor takes a trial of the class it ran last (:mod:`~grasptune_sdk.bench.dispatch`); returns
+    the tasks lost with a dead actor, or never started because every actor died."""
+    queue = ClassQueue(tasks)
+    actors = [actor_cls.remote(*init_args) for _ in range(n)]
+    idle = list(range(n))  # indices into `actors`
+    last_class: dict[int, str] = {}
+    running: dict = {}  # ObjectRef -> (actor index, task)
+    lost: list[Task] = []
+    while queue or running:
+        while queue and idle:
+            i = idle.pop()
+            busy = {c for j, c in last_class.items() if j != i} | {task_class(t) for _, t in running.values()}
+            task = queue.take(last_class.get(i), busy)
+            running[actors[i].run_trial.remote(*task)] = (i, task)
+        if not running:  # every actor died with trials left
+            break
+        [ref], _ = ray.wait(list(running), num_returns=1)
+        i, task = running.pop(ref)
         try:
-            rows = pool.get_next_unordered()
+            rows = ray.get(ref)
         except ray.exceptions.RayActorError:
-            continue  # that trial stays in `waiting`; the pool drops the dead actor
-        waiting.pop(rows[0].key, None)
+            lost.append(task)  # the dead actor is not idle again
+            last_class.pop(i, None)
+            continue
+        last_class[i] = task_class(task)
+        idle.append(i)
         on_rows(rows)
-    return list(waiting.values())  # lost with a dead actor, or never started because every actor died
+    while queue:
+        lost.append(queue.take(None, set()))
+    return lost
 
 
 def _alone(ray, actor_cls, task: Task, init_args: tuple) -> list[dict]:
