@@ -46,7 +46,8 @@ def train(
                                       "warm-up, DAgger relabelling by the scripted teacher), annealed (the same "
                                       "without relabelling), privileged (relabel with a critic that also reads sim "
                                       "truth), truth-relabel (relabel with labels from the teacher that knows where "
-                                      "the object is) or anchored (v4's fixed anchor)."),
+                                      "the object is), truth-dagger (those labels at a fixed weight, no anchor) "
+                                      "or anchored (v4's fixed anchor)."),
 ) -> None:
     """Train GraspTune: Stage I encoder, Stage II diffusion, Stage III distillation and PPO in closed loop."""
     from grasptune_sdk.bench.categories import available_categories

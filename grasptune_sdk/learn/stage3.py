@@ -60,8 +60,11 @@ RECIPES: dict[str, PPOConfig] = {
     # the truth-centred scripted controller, sim/teacher.py
     "truth-relabel": PPOConfig(critic_warmup_iters=2, anchor_coef=3.0, anchor_final_coef=0.3, teacher_coef=1.0,
                                teacher_final_coef=0.1),
+    # the same labels with no KL anchor and the relabelling weight fixed at 1.0: DAgger toward the privileged
+    # teacher plus PPO (truth-relabel's actor kept to its warm start and never learnt the labels)
+    "truth-dagger": PPOConfig(critic_warmup_iters=2, anchor_coef=0.0, teacher_coef=1.0),
 }
-TRUTH_LABELLED = frozenset({"truth-relabel"})  # recipes whose DAgger labels come from the truth-centred teacher
+TRUTH_LABELLED = frozenset({"truth-relabel", "truth-dagger"})  # recipes whose DAgger labels come from the truth-centred teacher
 DEFAULT_RECIPE = "relabel"
 PROBE_EPISODES = 60
 
