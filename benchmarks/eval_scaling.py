@@ -137,7 +137,8 @@ def main() -> None:
     if args.json:
         print(json.dumps(report, indent=2))
         return
-    print(f"plan: {args.generator} x {len(config.classes)} classes x occlusion {args.occlusion} x {args.trials} trial(s) "
+    print(f"plan: {args.generator} x {len(config.classes)} classes x occlusion {args.occlusion} x {args.trials} "
+          f"trial(s) "
           f"x {len(config.controllers)} controllers = {report['1']['episodes']} episodes per run, tactile "
           f"{args.tactile_res}, {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f} at the end")
     print(f"{'arm':>8}{'episodes/h':>14}{'steady eps/h':>15}{'wall s':>12}{'class switches':>18}")

@@ -99,7 +99,7 @@ def _run_until_broken(queue: ClassQueue, workers: int, init_args: tuple, on_rows
             while queue and len(inflight) < workers:
                 pid = free.pop() if free else None  # None: a worker that has not finished a task yet
                 busy = {c for p, c in last_class.items() if p != pid} | {task_class(t) for t in inflight.values()}
-                task = queue.take(last_class.get(pid) if pid is not None else None, busy)
+                task = queue.take(last_class.get(pid), busy)
                 try:
                     inflight[pool.submit(_run_tagged, fns.run, *task)] = task
                 except BrokenProcessPool:  # broke between two submissions: this task never ran

@@ -3,8 +3,8 @@
 ``ADDRESS`` is what ``ray.init(address=...)`` takes (``auto``, ``ray://host:10001``, ``host:6379``), or
 ``local`` to start a private single-machine cluster for this run (tests, trying it out). Each idle actor
 takes a trial of the object class it ran last, as local workers do (:mod:`~grasptune_sdk.bench.dispatch`).
-Rows come back to this process, which appends them to ``results.jsonl`` exactly as a local run does. Because every trial depends only on its seed and proposal,
-the outcomes equal a local run's. An actor that dies (segfault, node lost) loses its in-flight trials:
+Rows come back to this process, which appends them to ``results.jsonl`` exactly as a local run does.
+Because every trial depends only on its seed and proposal, the outcomes equal a local run's. An actor that dies (segfault, node lost) loses its in-flight trials:
 each is rerun once on a fresh actor, alone, and recorded as an error row if that actor dies too.
 Cluster nodes need GraspTune installed in the same Python environment as the driver.
 """

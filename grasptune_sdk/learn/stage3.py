@@ -64,7 +64,8 @@ RECIPES: dict[str, PPOConfig] = {
     # teacher plus PPO (truth-relabel's actor kept to its warm start and never learnt the labels)
     "truth-dagger": PPOConfig(critic_warmup_iters=2, anchor_coef=0.0, teacher_coef=1.0),
 }
-TRUTH_LABELLED = frozenset({"truth-relabel", "truth-dagger"})  # recipes whose DAgger labels come from the truth-centred teacher
+# recipes whose DAgger labels come from the truth-centred teacher rather than the scripted controller
+TRUTH_LABELLED = frozenset({"truth-relabel", "truth-dagger"})
 DEFAULT_RECIPE = "relabel"
 PROBE_EPISODES = 60
 
@@ -112,10 +113,11 @@ class _ScriptedTeacher:
 
 
 class _TruthTeacher:
-    """The DAgger labeller of the ``truth-relabel`` recipe: :class:`~grasptune_sdk.sim.teacher.TruthCentredTeacher`
-    (the scripted controller with its pre-contact centring aimed by sim truth) on the policy's own observation,
-    in the world and for the proposal of the episode that produced it. Sim truth reaches only the labels, never
-    the actor's input, so the trained actor stays deployable."""
+    """The DAgger labeller of the :data:`TRUTH_LABELLED` recipes:
+    :class:`~grasptune_sdk.sim.teacher.TruthCentredTeacher` (the scripted controller with its pre-contact
+    centring aimed by sim truth) on the policy's own observation, in the world and for the proposal of the
+    episode that produced it. Sim truth reaches only the labels, never the actor's input, so the trained actor
+    stays deployable."""
 
     def __init__(self, env) -> None:
         self.env = env  # a RefineEnv or MixedRefineEnv, mid-episode whenever the trainer asks for a label

@@ -77,7 +77,8 @@ def test_free_workers_stay_on_their_class(tmp_path):
     cats = [f"class{k}" for k in range(8)]
     pool.run_pool(tasks(*cats, n=4), 2, (str(tmp_path),), got.extend, lambda m: None,
                   pool.WorkerFns(init=fake_init, run=sleepy_run, crashed=crash_rows))
-    assert sorted((r.category, r.trial) for r in got if r.controller == "raw") == [(c, i) for c in cats for i in range(4)]
+    ran = sorted((r.category, r.trial) for r in got if r.controller == "raw")
+    assert ran == [(c, i) for c in cats for i in range(4)]
     workers_of = {c: {r.reason for r in got if r.category == c} for c in cats}
     assert len({r.reason for r in got}) == 2  # both workers did work
     assert sum(len(w) for w in workers_of.values()) <= len(cats) + 3, workers_of
