@@ -22,7 +22,6 @@ import os
 import statistics
 import tempfile
 import time
-from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -138,8 +137,7 @@ def main() -> None:
         print(json.dumps(report, indent=2))
         return
     print(f"plan: {args.generator} x {len(config.classes)} classes x occlusion {args.occlusion} x {args.trials} "
-          f"trial(s) "
-          f"x {len(config.controllers)} controllers = {report['1']['episodes']} episodes per run, tactile "
+          f"trial(s) x {len(config.controllers)} controllers = {report['1']['episodes']} episodes per run, tactile "
           f"{args.tactile_res}, {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f} at the end")
     print(f"{'arm':>8}{'episodes/h':>14}{'steady eps/h':>15}{'wall s':>12}{'class switches':>18}")
     for arm in ARMS:
@@ -149,6 +147,7 @@ def main() -> None:
     for arm in ("2", "2-plan"):
         print(f"ratio {arm}/1: {report[f'ratio_{arm}_over_1']:.2f} end to end, "
               f"{report[f'steady_ratio_{arm}_over_1']:.2f} steady")
+
 
 if __name__ == "__main__":
     main()

@@ -14,14 +14,14 @@ with this dispatch (``benchmarks/eval_scaling.py`` prints the counts). So a free
 3. the first trial left: near the end of a run a second compile costs less than an idle worker.
 
 The order in which trials execute never changes a row: a trial's outcome depends only on its seed
-(``tests/bench/test_rows_unchanged.py``, and the 1-worker vs 2-worker comparison in
-``tests/bench/test_pool.py``).
+(``tests/bench/test_rows_unchanged.py`` reproduces the recorded rows in-process and, slow tier, through two
+workers; ``tests/bench/test_pool.py`` checks the affinity itself).
 """
 
 from __future__ import annotations
 
 from collections import deque
-from typing import TYPE_CHECKING, Iterable
+from typing import TYPE_CHECKING, Hashable, Iterable
 
 if TYPE_CHECKING:
     from .pool import Task
@@ -30,6 +30,13 @@ if TYPE_CHECKING:
 def task_class(task: "Task") -> str:
     """The affinity key of a task: its object class (what a worker compiles and caches)."""
     return task[0].category
+
+
+def busy_classes(last_class: dict[Hashable, str], worker: Hashable, running: Iterable["Task"]) -> set[str]:
+    """The classes other workers are on, for :meth:`ClassQueue.take`: the last class of every worker but
+    ``worker`` (``last_class`` maps a worker to the class of the task it finished last) and the class of every
+    task still running."""
+    return {c for w, c in last_class.items() if w != worker} | {task_class(t) for t in running}
 
 
 class ClassQueue:

@@ -23,7 +23,7 @@ from concurrent.futures.process import BrokenProcessPool
 from typing import Callable
 
 from . import runner
-from .dispatch import ClassQueue, task_class
+from .dispatch import ClassQueue, busy_classes, task_class
 from .plan import Trial
 from .rows import TrialRow
 
@@ -98,8 +98,7 @@ def _run_until_broken(queue: ClassQueue, workers: int, init_args: tuple, on_rows
         while queue or inflight:
             while queue and len(inflight) < workers:
                 pid = free.pop() if free else None  # None: a worker that has not finished a task yet
-                busy = {c for p, c in last_class.items() if p != pid} | {task_class(t) for t in inflight.values()}
-                task = queue.take(last_class.get(pid), busy)
+                task = queue.take(last_class.get(pid), busy_classes(last_class, pid, inflight.values()))
                 try:
                     inflight[pool.submit(_run_tagged, fns.run, *task)] = task
                 except BrokenProcessPool:  # broke between two submissions: this task never ran

@@ -4,8 +4,9 @@
 ``local`` to start a private single-machine cluster for this run (tests, trying it out). Each idle actor
 takes a trial of the object class it ran last, as local workers do (:mod:`~grasptune_sdk.bench.dispatch`).
 Rows come back to this process, which appends them to ``results.jsonl`` exactly as a local run does.
-Because every trial depends only on its seed and proposal, the outcomes equal a local run's. An actor that dies (segfault, node lost) loses its in-flight trials:
-each is rerun once on a fresh actor, alone, and recorded as an error row if that actor dies too.
+Because every trial depends only on its seed and proposal, the outcomes equal a local run's. An actor that
+dies (segfault, node lost) loses its in-flight trials: each is rerun once on a fresh actor, alone, and
+recorded as an error row if that actor dies too.
 Cluster nodes need GraspTune installed in the same Python environment as the driver.
 """
 
@@ -16,7 +17,7 @@ from typing import Callable
 
 from ..errors import InvalidInputError, MissingDependencyError
 from . import runner
-from .dispatch import ClassQueue, task_class
+from .dispatch import ClassQueue, busy_classes, task_class
 from .pool import OnRows, Task
 
 RUNTIME_ENV = {"env_vars": {"MUJOCO_GL": "egl", "OMP_NUM_THREADS": "1"}}
@@ -86,8 +87,7 @@ def _first_pass(ray, actor_cls, tasks: list[Task], n: int, init_args: tuple, on_
     while queue or running:
         while queue and idle:
             i = idle.pop()
-            busy = {c for j, c in last_class.items() if j != i} | {task_class(t) for _, t in running.values()}
-            task = queue.take(last_class.get(i), busy)
+            task = queue.take(last_class.get(i), busy_classes(last_class, i, (t for _, t in running.values())))
             running[actors[i].run_trial.remote(*task)] = (i, task)
         if not running:  # every actor died with trials left
             break

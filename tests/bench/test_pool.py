@@ -63,22 +63,26 @@ def test_in_process_runs_in_order(tmp_path):
 
 def sleepy_run(trial, controllers, recorded):
     import time
+    import zlib
 
-    time.sleep(0.05)  # long enough that both workers are busy most of the time
+    # 20-70 ms, varying by trial as real trials do: two workers that always finished together would hand their
+    # next trials to each other at random (the parent cannot say which idle process takes which submission)
+    time.sleep(0.02 + 0.05 * (zlib.crc32(f"{trial.category}{trial.index}".encode()) % 11) / 10)
     return [TrialRow(trial.generator, trial.category, c, trial=trial.index, reason=f"pid {os.getpid()}")
             for c in controllers]
 
 
 def test_free_workers_stay_on_their_class(tmp_path):
-    """Eight classes of four trials on two workers: each class runs on one worker, except the first two
-    (the worker that starts first may take both queued trials before its twin is up) and one that the worker
-    which finishes first shares at the very end. Handing trials out in plan order puts every class on both."""
+    """Twelve classes of four trials on two workers: each class runs on one worker, except the first two
+    (the worker that starts first may take both queued trials before its twin is up), one that the worker
+    which finishes first shares at the very end, and the rare swap when both finish at the same moment (the
+    parent cannot say which idle process takes which submission). Plan order puts every class on both."""
     got = []
-    cats = [f"class{k}" for k in range(8)]
+    cats = [f"class{k}" for k in range(12)]
     pool.run_pool(tasks(*cats, n=4), 2, (str(tmp_path),), got.extend, lambda m: None,
                   pool.WorkerFns(init=fake_init, run=sleepy_run, crashed=crash_rows))
     ran = sorted((r.category, r.trial) for r in got if r.controller == "raw")
-    assert ran == [(c, i) for c in cats for i in range(4)]
+    assert ran == sorted((c, i) for c in cats for i in range(4))
     workers_of = {c: {r.reason for r in got if r.category == c} for c in cats}
     assert len({r.reason for r in got}) == 2  # both workers did work
-    assert sum(len(w) for w in workers_of.values()) <= len(cats) + 3, workers_of
+    assert sum(len(w) for w in workers_of.values()) <= len(cats) + 5, workers_of
