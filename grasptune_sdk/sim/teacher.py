@@ -14,6 +14,10 @@ deployable policy, and it is not registered as a policy component. Its step outp
 (action and 8-d cue), so it could serve as a demonstrator; it is not wired into ``grasptune collect``, because
 the bound it measured on the hard distribution is small (docs/results.md).
 
+:class:`AimedScripted` is the same replacement with a fixed aim instead of a truth target (lateral and yaw);
+``benchmarks/aim_bound.py`` replays it over a grid of aims to bound what any aim-then-scripted controller
+could hold. ``drive_toward`` is the one full-rate pre-contact rule both use.
+
 Frames: the proposal's TCP frame (x across the pad, y the closing axis, z the approach), metres.
 """
 
@@ -89,10 +93,57 @@ class TruthCentredTeacher:
                                   self.bounds)
         if target is None:
             return out
-        residual_m = obs.state[STATE_RESIDUAL][:2].astype(np.float64) * self.bounds.lateral_m
-        u = np.asarray(out.action, dtype=np.float64).copy()
-        u[:2] = np.clip((target - residual_m) / np.array([self.scale.x_m, self.scale.y_m]), -1.0, 1.0)
-        cue = None if out.cue is None else np.asarray(out.cue, dtype=np.float64).copy()
-        if cue is not None:
-            cue[:2] = u[:2]  # p_t's u_x, u_y are the teacher's own action (the scripted cue layout)
-        return PolicyOutput(u, cue)
+        return drive_toward(out, obs, target, None, self.bounds, self.scale)
+
+
+def drive_toward(out: PolicyOutput, obs: Observation, target_xy_m: np.ndarray, target_yaw_rad: float | None,
+                 bounds: EnvelopeBounds, scale: ActionScale) -> PolicyOutput:
+    """``out`` with its lateral (and, when ``target_yaw_rad`` is given, yaw) action replaced by the full-rate
+    command that moves the current residual (read back from ``obs.state``, normalised by ``bounds``) toward the
+    target residual (proposal TCP frame, metres and radians); the scripted cue's u entries follow the action."""
+    res = obs.state[STATE_RESIDUAL].astype(np.float64)
+    u = np.asarray(out.action, dtype=np.float64).copy()
+    u[:2] = np.clip((np.asarray(target_xy_m) - res[:2] * bounds.lateral_m) / np.array([scale.x_m, scale.y_m]),
+                    -1.0, 1.0)
+    if target_yaw_rad is not None:
+        u[3] = float(np.clip((target_yaw_rad - res[3] * bounds.yaw_rad) / scale.yaw_rad, -1.0, 1.0))
+    cue = None if out.cue is None else np.asarray(out.cue, dtype=np.float64).copy()
+    if cue is not None:
+        cue[:2] = u[:2]  # p_t's u_x, u_y are the teacher's own action (the scripted cue layout)
+        if target_yaw_rad is not None:
+            cue[3] = u[3]
+    return PolicyOutput(u, cue)
+
+
+class AimedScripted:
+    """The scripted controller aimed at a fixed residual before contact: a measuring instrument.
+
+    Until a pad first touches it drives the residual toward ``(x_m, y_m, yaw_rad)`` (proposal TCP frame, clipped
+    to ``bounds``) at the full per-command rate; from the first touch on it is the scripted controller. Replayed
+    over a grid of aims (``benchmarks/aim_bound.py``) it asks whether *any* place the envelope reaches would
+    have held a trial the scripted controller drops. Reads no sim truth itself; the grid search is the oracle.
+    """
+
+    name: ClassVar[str] = "aimed-scripted"
+    refines: ClassVar[bool] = True
+
+    def __init__(self, x_m: float, y_m: float, yaw_rad: float, scale: ActionScale,
+                 bounds: EnvelopeBounds | None = None, scripted: ScriptedController | None = None) -> None:
+        self.bounds = bounds or EnvelopeBounds()
+        b = self.bounds
+        self.target_xy_m = np.clip(np.array([x_m, y_m], dtype=np.float64), -b.lateral_m, b.lateral_m)
+        self.target_yaw_rad = float(np.clip(yaw_rad, -b.yaw_rad, b.yaw_rad))
+        self.scale, self.scripted = scale, scripted or ScriptedController()
+        self._touched = False
+
+    def reset(self, proposal: GraspProposal) -> None:
+        self.scripted.reset(proposal)
+        self._touched = False
+
+    def act(self, obs: Observation) -> PolicyOutput:
+        out = self.scripted.act(obs)
+        f = obs.features
+        self._touched = self._touched or (f.left.area_px + f.right.area_px) > 0
+        if self._touched:
+            return out
+        return drive_toward(out, obs, self.target_xy_m, self.target_yaw_rad, self.bounds, self.scale)

@@ -59,3 +59,35 @@ def test_teacher_moves_an_offset_proposal_back_over_the_object(small_world):
     outcome = refiner.finish()
     assert outcome.final_residual[0] == pytest.approx(-0.012, abs=0.003)
     assert outcome.stable_hold, outcome.reason
+
+
+def test_aimed_scripted_drives_the_residual_to_its_aim_then_acts_as_the_scripted_controller(small_world):
+    from grasptune_sdk.controllers import ScriptedController
+    from grasptune_sdk.sim.teacher import AimedScripted
+
+    small_world.reset(EpisodeSpec("tomato_soup_can", seed=2))
+    proposal = small_world.oracle_proposal()
+    aim = AimedScripted(0.030, -0.004, np.radians(3.0), small_world.arm.action_scale)
+    assert aim.target_xy_m == pytest.approx([0.015, -0.004])  # clipped to the +-15 mm envelope
+    scripted = ScriptedController()
+    refiner = Refiner(small_world.arm, small_world.tactile, aim, small_world.camera, judge=small_world.judge_hold)
+    aim.reset(proposal)
+    obs = refiner.begin(proposal)
+    first = aim.act(obs)
+    assert first.action[0] == pytest.approx(1.0)  # 15 mm to go: the full per-command rate
+    assert first.action[1] == pytest.approx(-1.0)  # 4 mm to go, more than one 1.5 mm command
+    assert first.action[3] == pytest.approx(1.0)  # 3 deg to go at 2 deg per command
+    assert np.asarray(first.cue)[[0, 1, 3]] == pytest.approx(first.action[[0, 1, 3]])
+    touched_and_equal = 0
+    out = first
+    while not refiner.done:
+        obs = refiner.step(out.action, out.cue).obs
+        if refiner.done:
+            break
+        out = aim.act(obs)
+        if aim._touched:  # from the first touch on, exactly the scripted controller's command
+            assert out.action == pytest.approx(scripted.act(obs).action)
+            touched_and_equal += 1
+    assert touched_and_equal > 0
+    final = refiner.finish().final_residual
+    assert final[0] > 0.005  # the aim moved the TCP toward +x before the pads met the can
