@@ -176,12 +176,15 @@ def _report(res: list[dict], n_admitted: int, held: int, args) -> None:
     arm = "after-contact gain variant (26)" if args.gains else \
         f"aim of the grid ({args.points} x {args.points} to +-{reach:g} mm, yaw {args.yaw_deg} deg)"
     print(f"rescued by some {arm}: {by_aim}/{n} "
-          f"(by two or more aims: {robust})")
-    print(f"rescued by the luck control (24 proposals moved <= {2 * args.luck_mm:g} mm): {by_luck}/{n}")
+          f"(by two or more tries: {robust})")
+    if args.luck_mm > 0:
+        print(f"rescued by the luck control (24 proposals moved <= {2 * args.luck_mm:g} mm): {by_luck}/{n}")
+    else:
+        print("luck control not run (--luck-mm 0)")
     print(f"ceiling for the searched family: {held + by_aim}/{n_admitted} "
           f"({100 * (held + by_aim) / n_admitted:.1f} % vs scripted {100 * held / n_admitted:.1f} %); "
           f"beyond luck: {by_aim - by_luck:+d} trials ({100 * (by_aim - by_luck) / n_admitted:+.1f} points)")
-    print("failure mode      failures   some aim   luck control   mean aims holding (of rescued)")
+    print("failure mode      failures   some try   luck control   mean tries holding (of rescued)")
     for mode, cell in sorted(collections.defaultdict(list, _group(res)).items(), key=lambda kv: -len(kv[1])):
         rescued = [r for r in cell if any(r["aims"].values())]
         mean = np.mean([sum(r["aims"].values()) for r in rescued]) if rescued else 0.0

@@ -16,11 +16,13 @@ from grasptune_sdk.bench import evaluate
 from grasptune_sdk.bench.config import EvalConfig
 from grasptune_sdk.bench.results import ResultsStore
 from grasptune_sdk.bench.rows import TIMING_FIELDS as TIMING
+from tests.recorded import requires_recorded_mujoco
 
 FIXTURE = Path(__file__).parents[1] / "fixtures" / "rows_before_issue14.json"
 KEY = ("generator", "category", "occlusion", "seed", "controller")
 
 
+@requires_recorded_mujoco
 @pytest.mark.parametrize("workers", [0, pytest.param(2, marks=pytest.mark.slow)])
 def test_a_small_run_reproduces_the_rows_written_before_the_throughput_work(tmp_path, workers):
     """In this process, and (slow tier) in two worker processes that take trials by class affinity."""

@@ -6,12 +6,14 @@ from pathlib import Path
 from grasptune_sdk.bench.config import EvalConfig
 from grasptune_sdk.bench.plan import Trial
 from grasptune_sdk.bench.runner import TrialWorker
+from tests.recorded import requires_recorded_mujoco
 
 FIXTURE = Path(__file__).parents[1] / "fixtures" / "ideal_world_rows.json"
 FIELDS = ("admitted", "stable_hold", "reason", "phase", "refinement_steps", "final_close_trigger",
           "post_close_ready", "final_residual", "proposal")
 
 
+@requires_recorded_mujoco
 def test_ideal_world_reproduces_the_landed_rows(tmp_path):
     rows = json.loads(FIXTURE.read_text())["rows"]
     rows = [r for r in rows if r["generator"] == "oracle"]  # VGN's are in the slow run-level comparison
