@@ -35,13 +35,15 @@ from pathlib import Path
 import numpy as np
 
 _WORKER = None  # one TrialWorker per process
-_PATTERN = [(i, j) for i in (-2, -1, 0, 1, 2) for j in (-2, -1, 0, 1, 2)]  # the luck control's shifts
 
 
 def _aims(points: int) -> list[tuple[int, int]]:
-    """The aim grid's integer coordinates: ``points`` x ``points`` centred on zero."""
+    """A grid's integer coordinates: ``points`` x ``points`` centred on zero."""
     half = points // 2
     return [(i, j) for i in range(-half, half + 1) for j in range(-half, half + 1)]
+
+
+_PATTERN = _aims(5)  # the luck control's shifts
 
 
 def _init(config_json: dict, run_dir: str) -> None:
@@ -53,7 +55,9 @@ def _init(config_json: dict, run_dir: str) -> None:
 
 
 def _shifted(proposal, dx_m: float, dy_m: float):
-    """The proposal moved by (dx, dy) in its own TCP frame."""
+    """The proposal moved by (dx, dy) in its own TCP frame: ``geometry.apply_residual``'s transform, written as
+    ``R @ d + t`` because its 4x4 products differ in the last bits for 36 of the 1,776 shifts the recorded
+    runs18 luck controls used (so the control's recorded outcomes stay reproducible)."""
     from grasptune_sdk.types import GraspProposal
 
     pose = np.array(proposal.pose, dtype=np.float64).copy()
@@ -93,6 +97,7 @@ def _controllers(grid_m: float, points: int, yaws_rad: tuple[float, ...], gains:
 
 
 def _run(job: tuple[dict, float, int, tuple[float, ...], float, bool]) -> dict:
+    from grasptune_sdk.bench.failures import failure_mode
     from grasptune_sdk.bench.plan import Trial
     from grasptune_sdk.controllers import ScriptedController
     from grasptune_sdk.types import GraspProposal
@@ -110,14 +115,8 @@ def _run(job: tuple[dict, float, int, tuple[float, ...], float, bool]) -> dict:
             o = w.execute(trial, ScriptedController(), _shifted(proposal, i * luck_m, j * luck_m))
             luck[f"{i * luck_m * 1e3:+.2f},{j * luck_m * 1e3:+.2f}"] = bool(o.stable_hold)
     return {"category": row["category"], "occlusion": row["occlusion"], "seed": row["seed"],
-            "recorded_reason": row.get("reason"),
+            "recorded_reason": row.get("reason"), "mode": failure_mode(row),
             "replay_held": bool(replay.stable_hold), "aims": aims, "luck": luck}
-
-
-def _failure_modes(rows: list[dict]) -> dict[tuple, str]:
-    from grasptune_sdk.bench.failures import failure_mode
-
-    return {(r["category"], r["occlusion"], r["seed"]): failure_mode(r) for r in rows}
 
 
 def main() -> None:
@@ -148,7 +147,6 @@ def main() -> None:
     failed = [r for r in scripted if not r["stable_hold"]]
     if args.limit:
         failed = failed[:args.limit]
-    modes = _failure_modes(failed)
     from rich.progress import track
 
     jobs = [(r, args.grid_mm / 1e3, args.points, yaws, args.luck_mm / 1e3, args.gains) for r in failed]
@@ -157,20 +155,18 @@ def main() -> None:
     print(f"{len(failed)} scripted failures of {len(scripted)} admitted trials; {per_trial} episodes each")
     with mp.get_context("spawn").Pool(args.workers, initializer=_init, initargs=(config, str(args.run))) as pool:
         res = list(track(pool.imap_unordered(_run, jobs), total=len(jobs), description="failures"))
-    for r in res:
-        r["mode"] = modes[(r["category"], r["occlusion"], r["seed"])]
     if args.out:
         args.out.write_text("".join(json.dumps(r) + "\n" for r in res))
-    _report(res, len(scripted), len(scripted) - len([r for r in scripted if not r["stable_hold"]]), args)
+    _report(res, len(scripted), sum(r["stable_hold"] for r in scripted), config.get("world"), args)
 
 
-def _report(res: list[dict], n_admitted: int, held: int, args) -> None:
+def _report(res: list[dict], n_admitted: int, held: int, world: str | None, args) -> None:
     n = len(res)
     replay_held = sum(r["replay_held"] for r in res)
     by_aim = sum(any(r["aims"].values()) for r in res)
     by_luck = sum(any(r["luck"].values()) for r in res)
     robust = sum(sum(r["aims"].values()) >= 2 for r in res)
-    print(f"world {json.loads((args.run / 'run.json').read_text()).get('world')}, {args.run}: scripted held "
+    print(f"world {world}, {args.run}: scripted held "
           f"{held}/{n_admitted}; {n} failures replayed ({replay_held} held on replay: should be 0)")
     reach = (args.points // 2) * args.grid_mm
     arm = "after-contact gain variant (26)" if args.gains else \
@@ -185,7 +181,10 @@ def _report(res: list[dict], n_admitted: int, held: int, args) -> None:
           f"({100 * (held + by_aim) / n_admitted:.1f} % vs scripted {100 * held / n_admitted:.1f} %); "
           f"beyond luck: {by_aim - by_luck:+d} trials ({100 * (by_aim - by_luck) / n_admitted:+.1f} points)")
     print("failure mode      failures   some try   luck control   mean tries holding (of rescued)")
-    for mode, cell in sorted(collections.defaultdict(list, _group(res)).items(), key=lambda kv: -len(kv[1])):
+    by_mode: dict[str, list[dict]] = collections.defaultdict(list)
+    for r in res:
+        by_mode[r["mode"]].append(r)
+    for mode, cell in sorted(by_mode.items(), key=lambda kv: -len(kv[1])):
         rescued = [r for r in cell if any(r["aims"].values())]
         mean = np.mean([sum(r["aims"].values()) for r in rescued]) if rescued else 0.0
         print(f"{mode:16s} {len(cell):9d} {len(rescued):10d} {sum(any(r['luck'].values()) for r in cell):14d} "
@@ -193,13 +192,6 @@ def _report(res: list[dict], n_admitted: int, held: int, args) -> None:
     counts = collections.Counter(k for r in res for k, v in r["aims"].items() if v)
     print("variants that hold most often (aims: x mm, y mm, yaw deg; failures held):",
           ", ".join(f"{k}: {v}" for k, v in counts.most_common(6)))
-
-
-def _group(res: list[dict]) -> dict[str, list[dict]]:
-    out: dict[str, list[dict]] = collections.defaultdict(list)
-    for r in res:
-        out[r["mode"]].append(r)
-    return out
 
 
 if __name__ == "__main__":
