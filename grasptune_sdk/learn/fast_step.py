@@ -8,9 +8,14 @@ the same order as :class:`~grasptune_sdk.learn.encoder.ContactSemanticEncoder` f
 :meth:`~grasptune_sdk.learn.actor.ActorCritic.mean`, so its action is bit-identical to the module path
 (``tests/learn/test_policy.py`` checks both on fixed observations for every encoder variant). Parameters
 are used as they are (their ``requires_grad`` included: it steers ``matmul``'s kernel choice for the 3-d
-attention inputs), except the stacked tokenizer kernels and state-MLP first layers, which are copies taken
-when the step is built: build a new step after changing weights. Inference only (call it under
-``torch.inference_mode``); training keeps using the modules.
+attention inputs), except the stacked tokenizer kernels, positions and map normalisers and the state-MLP
+first layers, which are copies taken when the step is built: build a new step after changing weights.
+Inference only (call it under ``torch.inference_mode``); training keeps using the modules.
+
+Fewer calls, same arithmetic: the three maps are normalised, tokenized and position-encoded as one stacked
+tensor (element-wise IEEE operations give the same bits on any layout; layer norm works row by row),
+Python-float constants are float32 0-d tensors, and a batch of one skips the batch-first attention's
+transposes while handing every matmul and SDPA the same values.
 """
 
 from __future__ import annotations
@@ -21,7 +26,7 @@ from torch import nn
 
 from .actor import ActorCritic
 from .encoder import FILM_SCALE, GATE_SCALE_PX, ContactSemanticEncoder, CrossBlock, PatchTokenizer
-from .normalize import CLIP
+from .normalize import CLIP, InputNormalizer
 
 
 def _linear(layer: nn.Linear) -> tuple[torch.Tensor, torch.Tensor | None]:
@@ -41,7 +46,7 @@ class _Tokens:
     and no channels computed only to be dropped.
     """
 
-    def __init__(self, depth: PatchTokenizer, tactile: PatchTokenizer) -> None:
+    def __init__(self, depth: PatchTokenizer, tactile: PatchTokenizer, normalizer: InputNormalizer) -> None:
         d_conv, t_conv = depth.proj, tactile.proj
         if (d_conv.kernel_size, d_conv.stride, d_conv.padding) != (t_conv.kernel_size, t_conv.stride, t_conv.padding):
             raise ValueError("ActorStep needs the depth and tactile tokenizers to share their patch geometry")
@@ -49,20 +54,21 @@ class _Tokens:
         self.weight = torch.cat([d_conv.weight, t_conv.weight, t_conv.weight]).detach()  # cat copies
         self.bias = torch.cat([d_conv.bias, t_conv.bias, t_conv.bias]).detach()
         self.stride, self.padding = d_conv.stride, d_conv.padding
-        self.pos = (depth.pos, tactile.pos)
+        self.pos = torch.stack([depth.pos[0], tactile.pos[0], tactile.pos[0]]).unsqueeze(0).detach()  # (1, 3, T, d)
+        # the normaliser per channel: (depth - mean) / std, (tactile - 0) / scale; x - 0 is x exactly
+        n = normalizer
+        self.shift = torch.stack([n.depth_mean, torch.zeros(()), torch.zeros(())]).view(1, 3, 1, 1)
+        self.scale = torch.stack([n.depth_std, n.tactile_scale, n.tactile_scale]).view(1, 3, 1, 1)
         self.norm = (_norm(depth.norm), _norm(tactile.norm))
 
-    def __call__(self, depth: torch.Tensor, left: torch.Tensor,
-                 right: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Normalised depth, left and right maps (B, 64, 64) -> tokens (B, T, d) and (2B, T, d) (left rows,
-        then right rows, as the tactile tokenizer sees ``cat([left, right])``)."""
-        b, d = depth.shape[0], self.width
-        t = F.conv2d(torch.stack([depth, left, right], dim=1), self.weight, self.bias, self.stride, self.padding,
-                     groups=3)  # (B, 3d, h, w)
-        tactile = t[:, d:].unflatten(1, (2, d)).transpose(0, 1).reshape(2 * b, d, -1)  # (2B, d, T)
-        v = F.layer_norm(t[:, :d].flatten(2).transpose(1, 2) + self.pos[0], *self.norm[0])
-        u = F.layer_norm(tactile.transpose(1, 2) + self.pos[1], *self.norm[1])
-        return v, u
+    def __call__(self, maps: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Raw depth, left and right maps stacked as (B, 3, 64, 64) -> depth tokens (B, T, d) and tactile tokens
+        (B, 2, T, d) (left, then right)."""
+        b, d = maps.shape[0], self.width
+        x = ((maps - self.shift) / self.scale).clamp(-CLIP, CLIP)
+        t = F.conv2d(x, self.weight, self.bias, self.stride, self.padding, groups=3)  # (B, 3d, h, w)
+        tokens = t.view(b, 3, d, -1).transpose(2, 3) + self.pos  # (B, 3, T, d)
+        return F.layer_norm(tokens[:, 0], *self.norm[0]), F.layer_norm(tokens[:, 1:], *self.norm[1])
 
 
 class _Cross:
@@ -84,6 +90,8 @@ class _Cross:
 
     def attention(self, query: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
         b, t, e = query.shape
+        if b == 1:
+            return self._attention_one(query[0], context[0]).unsqueeze(0)
         s, h = context.shape[1], self.heads
         hd = e // h
         q = F.linear(query.transpose(0, 1), *self.q)  # (t, b, e), as the module's batch_first transpose
@@ -95,6 +103,16 @@ class _Cross:
         out = F.scaled_dot_product_attention(q, k, v)
         out = F.linear(out.permute(2, 0, 1, 3).contiguous().view(b * t, e), *self.out)
         return out.view(t, b, e).transpose(0, 1)
+
+    def _attention_one(self, query: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
+        """One sample's attention, (t, e) and (s, e) -> (t, e): the same kernels on the same memory as the
+        batched path, without its batch-first transposes."""
+        (t, e), h = query.shape, self.heads
+        hd = e // h
+        q = F.linear(query, *self.q).view(t, h, hd).transpose(0, 1).unsqueeze(0)
+        kv = F.linear(context, *self.kv).view(-1, 2, h, hd).permute(1, 2, 0, 3).unsqueeze(1)  # (2, 1, h, s, hd)
+        out = F.scaled_dot_product_attention(q, kv[0], kv[1])  # (1, h, t, hd)
+        return F.linear(out[0].transpose(0, 1).reshape(t, e), *self.out)
 
     def __call__(self, x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
         ctx = F.layer_norm(y, *self.ln_c)
@@ -128,11 +146,14 @@ class ActorStep:
     def __init__(self, encoder: ContactSemanticEncoder, actor: ActorCritic) -> None:
         cfg = self.config = encoder.config
         n = encoder.normalizer
-        self.tactile_scale, self.depth_mean, self.depth_std = n.tactile_scale, n.depth_mean, n.depth_std
         self.state_mean, self.state_std = n.state_mean, n.state_std
         self.history_mean, self.history_std = n.history_mean, n.history_std
         self.state_keep, self.history_keep = encoder.state_keep, encoder.history_keep
-        self.tokens = _Tokens(encoder.depth_tokens, encoder.tactile_tokens)
+        self.tokens = _Tokens(encoder.depth_tokens, encoder.tactile_tokens, n)
+        # float32 0-d tensors instead of Python floats: each op with a Python float wraps it in a tensor first
+        # (~2 us), and a float32 operand holding the same value gives the same IEEE result
+        self._one, self._half, self._film, self._px_per_m, self._neg_gate_px = (
+            torch.tensor(v, dtype=torch.float32) for v in (1.0, 0.5, FILM_SCALE, 1000.0, -GATE_SCALE_PX))
         if cfg.use_queries:
             self.queries = encoder.queries.unsqueeze(0)
             self.state_mlps = _StateMLPs(encoder.film, encoder.query_state)  # gamma/beta, g_x
@@ -148,31 +169,27 @@ class ActorStep:
 
     def _encode(self, depth, tactile_left, tactile_right, state, history) -> torch.Tensor:
         cfg = self.config
-        b = state.shape[0]
         if cfg.mask_tactile:
             tactile_left, tactile_right = torch.zeros_like(tactile_left), torch.zeros_like(tactile_right)
             state, history = state * self.state_keep, history * self.history_keep
         x = ((state - self.state_mean) / self.state_std).clamp(-CLIP, CLIP)
         film, *query_state = self.state_mlps(x)
-        v, both = self.tokens(((depth - self.depth_mean) / self.depth_std).clamp(-CLIP, CLIP),
-                              (tactile_left / self.tactile_scale).clamp(-CLIP, CLIP),
-                              (tactile_right / self.tactile_scale).clamp(-CLIP, CLIP))
-        u_l, u_r = both[:b], both[b:]
-        u = torch.cat([u_l, u_r], dim=1)
-        s_l, s_r = u_l.mean(1), u_r.mean(1)
+        v, both = self.tokens(torch.stack([depth, tactile_left, tactile_right], dim=1))
+        u = both.flatten(1, 2)
+        s_l, s_r = both[:, 0].mean(1), both[:, 1].mean(1)
         parts = [v.mean(1), s_l, s_r, u.mean(1), (s_l - s_r).abs()]
         if cfg.use_queries:
             q = self.queries + query_state[0].unsqueeze(1)
             c = self.tactile_block(q, u)
             c_bar = self.depth_block(c, v)
-            total = (state[:, 0] * 1000.0).clamp(min=0) + (state[:, 1] * 1000.0).clamp(min=0)
-            alpha = (1.0 - torch.exp(-total / GATE_SCALE_PX)).unsqueeze(1)
-            parts.append(alpha * F.layer_norm(0.5 * (c.mean(1) + c_bar.mean(1)), *self.semantic_norm))
+            total = (state[:, :2] * self._px_per_m).clamp(min=0).sum(1)  # S^L + S^R: a sum of two is one add
+            alpha = (self._one - torch.exp(total / self._neg_gate_px)).unsqueeze(1)  # -t / g == t / -g
+            parts.append(alpha * F.layer_norm(self._half * (c.mean(1) + c_bar.mean(1)), *self.semantic_norm))
         gamma, beta = film.chunk(2, dim=-1)
         hist = ((history - self.history_mean) / self.history_std).clamp(-CLIP, CLIP)
         h = F.linear(hist.flatten(1), *self.history_proj)
         joint = F.linear(torch.cat(parts, dim=-1), *self.joint)
-        z = joint * (1.0 + FILM_SCALE * torch.tanh(gamma)) + FILM_SCALE * beta
+        z = joint * (self._one + self._film * torch.tanh(gamma)) + self._film * beta
         return F.layer_norm(z + h, *self.out_norm)
 
     def __call__(self, depth, tactile_left, tactile_right, state, history) -> torch.Tensor:
