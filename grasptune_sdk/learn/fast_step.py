@@ -105,8 +105,9 @@ class _Cross:
         return out.view(t, b, e).transpose(0, 1)
 
     def _attention_one(self, query: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
-        """One sample's attention, (t, e) and (s, e) -> (t, e): the same kernels on the same memory as the
-        batched path, without its batch-first transposes."""
+        """One sample's attention, (t, e) and (s, e) -> (t, e): the batched path's kernels on the same values,
+        without its batch-first transposes. K and V stay strided views of the packed projection (the batched
+        path copies them contiguous first); SDPA's output is the same bits either way (tests/learn/test_policy.py)."""
         (t, e), h = query.shape, self.heads
         hd = e // h
         q = F.linear(query, *self.q).view(t, h, hd).transpose(0, 1).unsqueeze(0)
