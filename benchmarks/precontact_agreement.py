@@ -1,0 +1,85 @@
+"""How well the learned policy's pre-contact actions follow its scripted teacher's, on the policy's own states.
+
+    OMP_NUM_THREADS=1 python benchmarks/precontact_agreement.py RUN [--n 40]
+
+``RUN`` is a ``grasptune eval`` run with the ``scripted`` and ``grasptune`` controllers. On the first ``--n``
+trials that only scripted holds ("lost") and ``--n`` held by both (``policy_probe.py``'s sample), the run's
+policy drives each episode while the scripted controller is asked for its action on every observation. Every
+tick before a pad first touches logs both x and y actions. Per group and axis the script prints the
+least-squares slope of policy on teacher, the correlation, and how often the two signs agree where the
+teacher's |a| > 0.1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from policy_probe import discordant  # noqa: E402
+
+
+class _Shadowed:
+    """The policy in control; the scripted controller shadows it and both pre-contact actions are logged."""
+
+    name, refines, requires = "grasptune-shadowed", True, ("torch",)
+
+    def __init__(self, policy) -> None:
+        from grasptune_sdk.controllers import ScriptedController
+
+        self.policy, self.teacher, self.touched = policy, ScriptedController(), False
+        self.pairs: list[tuple[float, float, float, float]] = []  # policy y, teacher y, policy x, teacher x
+
+    def reset(self, proposal) -> None:
+        self.policy.reset(proposal)
+        self.teacher.reset(proposal)
+        self.touched = False
+
+    def act(self, obs):
+        out, ref = self.policy.act(obs), self.teacher.act(obs)
+        self.touched = self.touched or obs.features.left.area_px > 0 or obs.features.right.area_px > 0
+        if not self.touched:
+            self.pairs.append((out.action[1], ref.action[1], out.action[0], ref.action[0]))
+        return out
+
+
+def main() -> None:
+    from grasptune_sdk.bench.config import EvalConfig
+    from grasptune_sdk.bench.plan import Trial
+    from grasptune_sdk.bench.runner import TrialWorker
+    from grasptune_sdk.learn.policy import GraspTunePolicy
+    from grasptune_sdk.types import GraspProposal
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("run", type=Path)
+    ap.add_argument("--n", type=int, default=40, help="trials per group")
+    args = ap.parse_args()
+    config = json.loads((args.run / "run.json").read_text())
+    worker = TrialWorker(EvalConfig.from_json(config), str(args.run))
+    rows = [json.loads(line) for line in (args.run / "results.jsonl").read_text().splitlines() if line.strip()]
+    groups = discordant(rows, args.n)
+    policy = None
+    for group in ("lost", "both"):
+        pairs = []
+        for row in groups[group][:args.n]:
+            policy = policy or GraspTunePolicy(row.get("checkpoint"))
+            shadowed = _Shadowed(policy)
+            trial = Trial(row["generator"], row["category"], row["occlusion"], row["trial"], row["seed"])
+            worker.execute(trial, shadowed, GraspProposal(**row["proposal"]))
+            pairs += shadowed.pairs
+        p = np.array(pairs)
+        for axis, (i, j) in (("y", (0, 1)), ("x", (2, 3))):
+            a, b = p[:, i], p[:, j]
+            big = np.abs(b) > 0.1
+            print(f"{group:5s} {axis}: {len(p)} pre-contact ticks; teacher |a| > 0.1 on {big.mean():.2f}; "
+                  f"slope {np.sum(a * b) / np.sum(b * b):.2f}; corr {np.corrcoef(a, b)[0, 1]:.2f}; "
+                  f"sign agreement where teacher |a| > 0.1: {(np.sign(a) == np.sign(b))[big].mean():.2f}; "
+                  f"median |a| policy {np.median(np.abs(a)):.2f}, teacher {np.median(np.abs(b)):.2f}")
+
+
+if __name__ == "__main__":
+    main()
