@@ -14,8 +14,8 @@ Inference only (call it under ``torch.inference_mode``); training keeps using th
 
 Fewer calls, same arithmetic: the three maps are normalised, tokenized and position-encoded as one stacked
 tensor (element-wise IEEE operations give the same bits on any layout; layer norm works row by row),
-Python-float constants are float32 0-d tensors, and a batch of one skips the batch-first attention's
-transposes while handing every matmul and SDPA the same values.
+Python-float constants are float32 0-d tensors, and the attention stays batch first, without
+``MultiheadAttention``'s sequence-first transposes, while handing every matmul and SDPA the same values.
 """
 
 from __future__ import annotations
@@ -89,31 +89,16 @@ class _Cross:
         self.gelu = blk.ffn[1].approximate
 
     def attention(self, query: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
+        """(B, t, e) queries and (B, s, e) context -> (B, t, e), batch first throughout: the module's kernels on
+        the same values without its sequence-first transposes. K and V stay strided views of the packed
+        projection; SDPA's output is the same bits (tests/learn/test_policy.py, batch 1 and 3)."""
         b, t, e = query.shape
-        if b == 1:
-            return self._attention_one(query[0], context[0]).unsqueeze(0)
-        s, h = context.shape[1], self.heads
+        h = self.heads
         hd = e // h
-        q = F.linear(query.transpose(0, 1), *self.q)  # (t, b, e), as the module's batch_first transpose
-        kv = F.linear(context.transpose(0, 1), *self.kv)
-        kv = kv.unflatten(-1, (2, e)).unsqueeze(0).transpose(0, -2).squeeze(-2).contiguous()
-        q = q.view(t, b * h, hd).transpose(0, 1).view(b, h, t, hd)
-        k = kv[0].view(s, b * h, hd).transpose(0, 1).view(b, h, s, hd)
-        v = kv[1].view(s, b * h, hd).transpose(0, 1).view(b, h, s, hd)
-        out = F.scaled_dot_product_attention(q, k, v)
-        out = F.linear(out.permute(2, 0, 1, 3).contiguous().view(b * t, e), *self.out)
-        return out.view(t, b, e).transpose(0, 1)
-
-    def _attention_one(self, query: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
-        """One sample's attention, (t, e) and (s, e) -> (t, e): the batched path's kernels on the same values,
-        without its batch-first transposes. K and V stay strided views of the packed projection (the batched
-        path copies them contiguous first); SDPA's output is the same bits either way (tests/learn/test_policy.py)."""
-        (t, e), h = query.shape, self.heads
-        hd = e // h
-        q = F.linear(query, *self.q).view(t, h, hd).transpose(0, 1).unsqueeze(0)
-        kv = F.linear(context, *self.kv).view(-1, 2, h, hd).permute(1, 2, 0, 3).unsqueeze(1)  # (2, 1, h, s, hd)
-        out = F.scaled_dot_product_attention(q, kv[0], kv[1])  # (1, h, t, hd)
-        return F.linear(out[0].transpose(0, 1).reshape(t, e), *self.out)
+        q = F.linear(query, *self.q).view(b, t, h, hd).transpose(1, 2)  # (B, h, t, hd)
+        kv = F.linear(context, *self.kv).view(b, -1, 2, h, hd).permute(2, 0, 3, 1, 4)  # (2, B, h, s, hd)
+        out = F.scaled_dot_product_attention(q, kv[0], kv[1])  # (B, h, t, hd)
+        return F.linear(out.transpose(1, 2).reshape(b, t, e), *self.out)
 
     def __call__(self, x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
         ctx = F.layer_norm(y, *self.ln_c)
