@@ -59,15 +59,19 @@ class _NoYaw:
         return PolicyOutput(action)
 
 
-class _ScriptedY:
-    """The policy, with the scripted controller's y action until a pad first touches."""
+class Shadowed:
+    """The policy in control, the scripted controller asked for its action on every observation.
 
-    name, refines, requires = "grasptune-scripted-y", True, ("torch",)
+    Before a pad first touches it logs both x and y actions (``pairs``: policy y, teacher y, policy x, teacher x)
+    and, with ``swap_y``, sends the teacher's y instead of the policy's."""
 
-    def __init__(self, policy) -> None:
+    name, refines, requires = "grasptune-shadowed", True, ("torch",)
+
+    def __init__(self, policy, swap_y: bool = False) -> None:
         from grasptune_sdk.controllers import ScriptedController
 
-        self.policy, self.teacher, self.touched = policy, ScriptedController(), False
+        self.policy, self.teacher, self.swap_y, self.touched = policy, ScriptedController(), swap_y, False
+        self.pairs: list[tuple[float, float, float, float]] = []
 
     def reset(self, proposal) -> None:
         self.policy.reset(proposal)
@@ -79,9 +83,11 @@ class _ScriptedY:
 
         action = np.array(self.policy.act(obs).action, dtype=np.float32)
         teacher = self.teacher.act(obs).action  # every tick, so its state follows the episode
-        self.touched = self.touched or obs.features.left.area_px > 0 or obs.features.right.area_px > 0
+        self.touched = self.touched or obs.features.total_px > 0
         if not self.touched:
-            action[1] = teacher[1]
+            self.pairs.append((action[1], teacher[1], action[0], teacher[0]))
+            if self.swap_y:
+                action[1] = teacher[1]
         return PolicyOutput(action)
 
 
@@ -97,7 +103,7 @@ def _run(item: tuple[str, dict]) -> dict:
     trial = Trial(row["generator"], row["category"], row["occlusion"], row["trial"], row["seed"])
     proposal = GraspProposal(**row["proposal"])
     out = {"group": group, "category": row["category"], "occlusion": row["occlusion"], "trial": row["trial"]}
-    for name, policy in (("grasptune", _POLICY), ("no-yaw", _NoYaw(_POLICY)), ("scripted-y", _ScriptedY(_POLICY))):
+    for name, policy in (("grasptune", _POLICY), ("no-yaw", _NoYaw(_POLICY)), ("scripted-y", Shadowed(_POLICY, swap_y=True))):
         out[name] = bool(_WORKER.execute(trial, policy, proposal).stable_hold)
     return out
 
@@ -109,12 +115,12 @@ def discordant(rows: list[dict], n_both: int) -> dict[str, list[dict]]:
         if r.get("admitted") and not r.get("error"):
             by[(r["generator"], r["category"], r["occlusion"], r["trial"])][r["controller"]] = r
     groups: dict[str, list[dict]] = {"lost": [], "won": [], "both": []}
+    group_of = {(True, False): "lost", (False, True): "won", (True, True): "both"}  # (scripted, grasptune) held
     for v in by.values():
-        if "scripted" not in v or "grasptune" not in v:
-            continue
-        s, g = v["scripted"]["stable_hold"], v["grasptune"]["stable_hold"]
-        if s != g or s:
-            groups["lost" if s and not g else "won" if g and not s else "both"].append(v["grasptune"])
+        if "scripted" in v and "grasptune" in v:
+            group = group_of.get((v["scripted"]["stable_hold"], v["grasptune"]["stable_hold"]))
+            if group:
+                groups[group].append(v["grasptune"])
     random.Random(0).shuffle(groups["both"])
     groups["both"] = groups["both"][:n_both]
     return groups

@@ -14,37 +14,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from policy_probe import discordant  # noqa: E402
-
-
-class _Shadowed:
-    """The policy in control; the scripted controller shadows it and both pre-contact actions are logged."""
-
-    name, refines, requires = "grasptune-shadowed", True, ("torch",)
-
-    def __init__(self, policy) -> None:
-        from grasptune_sdk.controllers import ScriptedController
-
-        self.policy, self.teacher, self.touched = policy, ScriptedController(), False
-        self.pairs: list[tuple[float, float, float, float]] = []  # policy y, teacher y, policy x, teacher x
-
-    def reset(self, proposal) -> None:
-        self.policy.reset(proposal)
-        self.teacher.reset(proposal)
-        self.touched = False
-
-    def act(self, obs):
-        out, ref = self.policy.act(obs), self.teacher.act(obs)
-        self.touched = self.touched or obs.features.left.area_px > 0 or obs.features.right.area_px > 0
-        if not self.touched:
-            self.pairs.append((out.action[1], ref.action[1], out.action[0], ref.action[0]))
-        return out
+from policy_probe import Shadowed, discordant  # this folder is on sys.path when the script runs
 
 
 def main() -> None:
@@ -67,7 +41,7 @@ def main() -> None:
         pairs = []
         for row in groups[group][:args.n]:
             policy = policy or GraspTunePolicy(row.get("checkpoint"))
-            shadowed = _Shadowed(policy)
+            shadowed = Shadowed(policy)
             trial = Trial(row["generator"], row["category"], row["occlusion"], row["trial"], row["seed"])
             worker.execute(trial, shadowed, GraspProposal(**row["proposal"]))
             pairs += shadowed.pairs
