@@ -26,6 +26,7 @@ import torch
 from torch import nn
 
 from ..errors import CheckpointError
+from ..observation import LEGACY_STATE_DIM
 from .actor import ActorConfig, ActorCritic
 from .diffusion import DiffusionConfig, DiffusionPolicy
 from .encoder import ContactSemanticEncoder, EncoderConfig
@@ -52,11 +53,18 @@ def config_to_dict(cfg) -> dict:
     return asdict(cfg)
 
 
+# config fields added after checkpoints were first written, with the value every older checkpoint has
+# (its config dict lacks the field); a field missing from this table takes the dataclass default
+_ADDED_FIELDS = {EncoderConfig: {"state_dim": LEGACY_STATE_DIM}}
+
+
 def config_from_dict(cls, data: dict):
     """Inverse of :func:`config_to_dict` for the config dataclasses here (nested UNetConfig, tuples)."""
     kwargs = {}
     for f in fields(cls):
         if f.name not in data:
+            if f.name in _ADDED_FIELDS.get(cls, {}):
+                kwargs[f.name] = _ADDED_FIELDS[cls][f.name]
             continue
         v = data[f.name]
         if cls is DiffusionConfig and f.name == "unet":

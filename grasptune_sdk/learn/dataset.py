@@ -28,7 +28,7 @@ from ..errors import InvalidInputError, MissingDependencyError, ResultsDirError
 from ..observation import ACTION_DIM, CUE_DIM, HISTORY_DIM, HISTORY_LEN, POLICY_GRID, STATE_DIM
 from .targets import TargetConfig, stage1_targets
 
-STORE_FORMAT = 1
+STORE_FORMAT = 2  # 2: the 27-entry state (depth-target entries); 1 held 24 entries
 MAP_FIELDS = ("depth", "tactile_left", "tactile_right")
 STEP_FIELDS: dict[str, tuple[int, ...]] = {
     "depth": POLICY_GRID, "tactile_left": POLICY_GRID, "tactile_right": POLICY_GRID,
@@ -146,7 +146,7 @@ class DemoArrays:
     depth: np.ndarray  # (R, 64, 64)
     tactile_left: np.ndarray  # (R, 64, 64)
     tactile_right: np.ndarray  # (R, 64, 64)
-    state: np.ndarray  # (R, 24)
+    state: np.ndarray  # (R, STATE_DIM)
     history: np.ndarray  # (R, 3, 12)
     cue: np.ndarray  # (R, 8), NaN where unavailable
     action: np.ndarray  # (R, 4)
@@ -247,7 +247,8 @@ def load_dataset(path: str | os.PathLike[str], n_val_per_class: int = 2, split_s
         raise InvalidInputError("data_dir", str(root), "a demonstration store folder with a manifest.json")
     manifest = json.loads(man_path.read_text())
     if manifest.get("store_format") != STORE_FORMAT:
-        raise InvalidInputError("store_format", manifest.get("store_format"), f"{STORE_FORMAT}")
+        raise InvalidInputError("store_format", manifest.get("store_format"),
+                                f"{STORE_FORMAT} (older stores lack state entries the policy reads: re-collect)")
     h5py, excluded = _h5py(), set(exclude_classes)
     files, infos, start, spec = [], [], 0, None
     for file in sorted((root / "episodes").glob("*.h5")):

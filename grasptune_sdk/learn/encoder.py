@@ -25,7 +25,7 @@ import torch
 from torch import nn
 
 from ..errors import InvalidInputError
-from ..observation import HISTORY_DIM, HISTORY_LEN, POLICY_GRID, STATE_DIM
+from ..observation import HISTORY_DIM, HISTORY_LEN, LEGACY_STATE_DIM, POLICY_GRID, STATE_DIM
 from .normalize import InputNormalizer
 
 N_QUERIES = 7
@@ -49,12 +49,22 @@ class EncoderConfig:
     ffn_mult: int = 4
     use_queries: bool = True
     mask_tactile: bool = False
+    # how many leading state entries the encoder reads: STATE_DIM, or LEGACY_STATE_DIM for checkpoints
+    # trained before the depth-target entries (the layout only ever grows at the end)
+    state_dim: int = STATE_DIM
 
     def __post_init__(self) -> None:
+        if not LEGACY_STATE_DIM <= self.state_dim <= STATE_DIM:
+            raise InvalidInputError("state_dim", self.state_dim, f"{LEGACY_STATE_DIM}..{STATE_DIM}")
         if POLICY_GRID[0] % self.patch or POLICY_GRID[1] % self.patch:
             raise InvalidInputError("patch", self.patch, f"a divisor of the {POLICY_GRID} policy grid")
         if self.d_model % self.heads:
             raise InvalidInputError("heads", self.heads, f"a divisor of d_model={self.d_model}")
+
+
+def state_prefix(state: torch.Tensor, width: int) -> torch.Tensor:
+    """The first ``width`` state entries (B, width): a checkpoint of an older, shorter layout reads its prefix."""
+    return state if state.shape[-1] == width else state[..., :width]
 
 
 def contact_gate(area_left_px: torch.Tensor, area_right_px: torch.Tensor) -> torch.Tensor:
@@ -106,8 +116,8 @@ def _mlp(n_in: int, hidden: int, n_out: int) -> nn.Sequential:
 class ContactSemanticEncoder(nn.Module):
     """Raw observation tensors -> ``(Z (B, z_dim), C (B, 7, d))``; see the module docstring.
 
-    Inputs: depth, tactile_left, tactile_right (B, 64, 64) metres; state (B, 24); history (B, 3, 12), in the
-    layouts of :mod:`grasptune_sdk.observation`. ``C`` is the tactile block's query readout the Stage I
+    Inputs: depth, tactile_left, tactile_right (B, 64, 64) metres; state (B, STATE_DIM), of which the first
+    ``config.state_dim`` entries are read; history (B, 3, 12), in the layouts of :mod:`grasptune_sdk.observation`. ``C`` is the tactile block's query readout the Stage I
     contact-query head reads; it has 0 slots when ``use_queries`` is off.
     """
 
@@ -115,20 +125,20 @@ class ContactSemanticEncoder(nn.Module):
         super().__init__()
         cfg = self.config = config or EncoderConfig()
         d, z = cfg.d_model, cfg.z_dim
-        self.normalizer = InputNormalizer()
+        self.normalizer = InputNormalizer(cfg.state_dim)
         self.depth_tokens = PatchTokenizer(cfg.patch, d)
         self.tactile_tokens = PatchTokenizer(cfg.patch, d)  # E_T, shared by both fingers
         if cfg.use_queries:
             self.queries = nn.Parameter(torch.randn(N_QUERIES, d) * 0.02)
-            self.query_state = _mlp(STATE_DIM, d, d)  # g_x
+            self.query_state = _mlp(cfg.state_dim, d, d)  # g_x
             self.tactile_block = CrossBlock(d, cfg.heads, cfg.ffn_mult)
             self.depth_block = CrossBlock(d, cfg.heads, cfg.ffn_mult)
             self.semantic_norm = nn.LayerNorm(d)
         self.joint = nn.Linear((6 if cfg.use_queries else 5) * d, z)  # P_theta
-        self.film = _mlp(STATE_DIM, z, 2 * z)  # gamma(x~), beta(x~)
+        self.film = _mlp(cfg.state_dim, z, 2 * z)  # gamma(x~), beta(x~)
         self.history_proj = nn.Linear(HISTORY_LEN * HISTORY_DIM, z)  # E_h
         self.out_norm = nn.LayerNorm(z)
-        state_keep = torch.ones(STATE_DIM)
+        state_keep = torch.ones(cfg.state_dim)
         hist_keep = torch.ones(HISTORY_DIM)
         if cfg.mask_tactile:
             state_keep[list(TACTILE_STATE_IDX)] = 0.0
@@ -140,6 +150,7 @@ class ContactSemanticEncoder(nn.Module):
                 state: torch.Tensor, history: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         cfg, nrm = self.config, self.normalizer
         b = state.shape[0]
+        state = state_prefix(state, cfg.state_dim)
         if cfg.mask_tactile:
             tactile_left, tactile_right = torch.zeros_like(tactile_left), torch.zeros_like(tactile_right)
             state, history = state * self.state_keep, history * self.history_keep

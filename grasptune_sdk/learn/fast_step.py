@@ -25,7 +25,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from .actor import ActorCritic
-from .encoder import FILM_SCALE, GATE_SCALE_PX, ContactSemanticEncoder, CrossBlock, PatchTokenizer
+from .encoder import FILM_SCALE, GATE_SCALE_PX, ContactSemanticEncoder, CrossBlock, PatchTokenizer, state_prefix
 from .normalize import CLIP, InputNormalizer
 
 
@@ -155,6 +155,7 @@ class ActorStep:
 
     def _encode(self, depth, tactile_left, tactile_right, state, history) -> torch.Tensor:
         cfg = self.config
+        state = state_prefix(state, cfg.state_dim)
         if cfg.mask_tactile:
             tactile_left, tactile_right = torch.zeros_like(tactile_left), torch.zeros_like(tactile_right)
             state, history = state * self.state_keep, history * self.history_keep

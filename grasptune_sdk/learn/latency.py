@@ -23,7 +23,7 @@ import torch
 from ..closure import ClosureSchedule
 from ..contact import features
 from ..errors import InvalidInputError
-from ..observation import HISTORY_DIM, HISTORY_LEN, POLICY_GRID, STATE_DIM, Observation
+from ..observation import HISTORY_DIM, HISTORY_LEN, LEGACY_STATE_DIM, POLICY_GRID, STATE_DIM, Observation
 
 
 @dataclass(frozen=True)
@@ -45,8 +45,10 @@ def synthetic_observation(seed: int = 0) -> Observation:
     f = features(left, right)
     decision = ClosureSchedule().update(f, 0)  # the real schedule, so the decision is always well formed
     depth = (0.25 + 0.01 * rng.standard_normal(POLICY_GRID)).astype(np.float32)
-    state = rng.uniform(0, 1, STATE_DIM).astype(np.float32)
+    state = rng.uniform(0, 1, LEGACY_STATE_DIM).astype(np.float32)
     history = rng.uniform(0, 1, (HISTORY_LEN, HISTORY_DIM)).astype(np.float32)
+    # the entries appended later are drawn last, so the earlier draws stay what they were before them
+    state = np.concatenate([state, rng.uniform(0, 1, STATE_DIM - LEGACY_STATE_DIM).astype(np.float32)])
     return Observation(depth, left, right, state, history, f, decision, 0)
 
 

@@ -2,7 +2,7 @@
 
 One LeRobot episode per stored demonstration, in store order, at the 100 Hz control rate. Features:
 
-* ``observation.state`` (24,) the execution vector and ``observation.history`` (36,) the flattened (3, 12)
+* ``observation.state`` (27,) the execution vector and ``observation.history`` (36,) the flattened (3, 12)
   history (layouts and names in :mod:`grasptune_sdk.observation`);
 * ``observation.images.depth`` / ``.tactile_left`` / ``.tactile_right``: (64, 64, 3) uint8 image streams for
   viewers and vision policies (grey levels: depth 0-:data:`DEPTH_MAX_M` m, indentation 0-:data:`TACTILE_MAX_M` m);
@@ -32,7 +32,8 @@ TACTILE_MAX_M = 2.0e-3
 STATE_NAMES = ["area_L_k", "area_R_k", "centroid_L_row", "centroid_L_col", "centroid_R_row", "centroid_R_col",
                "peak_L_mm", "peak_R_mm", "balance", "residual_x", "residual_y", "residual_z", "residual_yaw",
                "opening", "close_increment", "freeze", "strong_unilateral", "strict_ready", "soft_ready",
-               "left_contact", "right_contact", "progress", "weak_area_k", "forward_scale"]
+               "left_contact", "right_contact", "progress", "weak_area_k", "forward_scale",
+               "depth_target_x", "depth_target_y", "depth_target_seen"]
 ACTION_NAMES = ["dx", "dy", "dz", "dyaw"]
 CUE_NAMES = ["u_x", "u_y", "u_z", "u_psi", "delta_c", "s_f", "I_freeze", "I_strong"]
 MAPS = (("depth", DEPTH_MAX_M), ("tactile_left", TACTILE_MAX_M), ("tactile_right", TACTILE_MAX_M))

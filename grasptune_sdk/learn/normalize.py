@@ -3,7 +3,7 @@
 * tactile maps (metres): divided by one shared scale (E_T is shared, so both sides must see the same
   units); no offset, so "no contact" stays exactly 0;
 * depth (metres): one scalar mean and std;
-* state (24) and history columns (12): per-dimension mean and std; a dimension that is constant in the
+* state (``state_dim`` of the encoder) and history columns (12): per-dimension mean and std; a dimension that is constant in the
   training data gets std 1 (a 0/1 flag never seen set must not be blown up by a tiny std);
 * everything is clipped to +-10 after normalisation, as CleanRL does for observations.
 
@@ -33,13 +33,13 @@ def _robust_std(x: np.ndarray, axis) -> np.ndarray:
 class InputNormalizer(nn.Module):
     """Maps raw observation tensors (metres, state units) to normalised ones; see the module docstring."""
 
-    def __init__(self) -> None:
+    def __init__(self, state_dim: int = STATE_DIM) -> None:
         super().__init__()
         self.register_buffer("tactile_scale", torch.ones(()))
         self.register_buffer("depth_mean", torch.zeros(()))
         self.register_buffer("depth_std", torch.ones(()))
-        self.register_buffer("state_mean", torch.zeros(STATE_DIM))
-        self.register_buffer("state_std", torch.ones(STATE_DIM))
+        self.register_buffer("state_mean", torch.zeros(state_dim))
+        self.register_buffer("state_std", torch.ones(state_dim))
         self.register_buffer("history_mean", torch.zeros(HISTORY_DIM))
         self.register_buffer("history_std", torch.ones(HISTORY_DIM))
 

@@ -21,7 +21,7 @@ import torch
 from torch import nn
 
 from ..errors import CheckpointError
-from ..observation import Observation
+from ..observation import HISTORY_DIM, HISTORY_LEN, STATE_DIM, Observation
 from ..protocols import PolicyOutput
 from ..types import GraspProposal
 from .checkpoint import LoadedCheckpoint, load_checkpoint
@@ -76,7 +76,7 @@ class GraspTunePolicy:
 
     @staticmethod
     def _trace(net: nn.Module) -> nn.Module:
-        example = (torch.zeros(1, 64, 64),) * 3 + (torch.zeros(1, 24), torch.zeros(1, 3, 12))
+        example = (torch.zeros(1, 64, 64),) * 3 + (torch.zeros(1, STATE_DIM), torch.zeros(1, HISTORY_LEN, HISTORY_DIM))
         with warnings.catch_warnings(), torch.no_grad():
             warnings.simplefilter("ignore")  # TorchScript's deprecation notice; the traced graph is what we run
             return torch.jit.freeze(torch.jit.trace(net, example).eval())

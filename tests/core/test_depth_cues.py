@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from grasptune_sdk.depth_cues import LocalDepthCamera, object_between_fingers
+from grasptune_sdk.observation import STATE_DEPTH_SEEN, STATE_DEPTH_TARGET
 
 CAM = LocalDepthCamera()
 
@@ -63,6 +64,11 @@ def test_real_wrist_camera_sees_the_offset_direction():
                 continue  # already touching: tactile rules apply, not depth
             t = object_between_fingers(obs.depth_m, obs.opening_m)
             assert t is not None
+            # the policy sees the same cue in its state vector (over the lateral bound, with a seen flag)
+            lateral_m = refiner.builder.bounds.lateral_m
+            np.testing.assert_allclose(obs.state[STATE_DEPTH_TARGET], np.float32([t.x_m, t.y_m]) / lateral_m,
+                                       rtol=1e-6)
+            assert obs.state[STATE_DEPTH_SEEN] == 1.0
             for axis, seen in enumerate((t.x_m, t.y_m)):
                 # the cue is the centroid of what lies between the fingers, biased toward the image centre when
                 # the object fills the gap: it may under-report an offset, never point the wrong way

@@ -10,6 +10,7 @@ from grasptune_sdk.execution import ExecutionTiming
 from grasptune_sdk.geometry import make_pose, rot_x
 from grasptune_sdk.sim import EpisodeSpec, SimWorld
 from grasptune_sdk.types import TactileFrame
+from grasptune_sdk.observation import STATE_DIM
 
 
 @pytest.fixture(scope="module")
@@ -47,7 +48,7 @@ def test_stepwise_equals_execute(world):
         if stepwise:
             obs = r.begin(p)
             while not r.done:
-                assert obs is not None and obs.state.shape == (24,)
+                assert obs is not None and obs.state.shape == (STATE_DIM,)
                 obs = r.step().obs
             outcomes.append(r.finish())
         else:

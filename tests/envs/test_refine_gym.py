@@ -12,6 +12,7 @@ gym = pytest.importorskip("gymnasium")
 import grasptune_sdk.envs  # noqa: E402,F401  (registers the ids)
 from grasptune_sdk.envs.options import RefineEnvOptions  # noqa: E402
 from grasptune_sdk.errors import InvalidInputError  # noqa: E402
+from grasptune_sdk.observation import STATE_DIM
 
 KW = dict(classes=("apple", "lemon", "banana"), tactile_shape=(100, 175))
 
@@ -72,7 +73,7 @@ def test_async_vector_env_with_two_workers_steps():
     venv = AsyncVectorEnv(fns, context="spawn")
     try:
         obs, infos = venv.reset(seed=[1, 2])
-        assert obs["depth"].shape == (2, 64, 64) and obs["state"].shape == (2, 24)
+        assert obs["depth"].shape == (2, 64, 64) and obs["state"].shape == (2, STATE_DIM)
         assert infos["scene_seed"][0] != infos["scene_seed"][1]  # two workers, two different scenes
         assert not np.array_equal(obs["depth"][0], obs["depth"][1])
         for _ in range(5):

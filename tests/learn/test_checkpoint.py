@@ -1,3 +1,5 @@
+import dataclasses
+
 import pytest
 import torch
 
@@ -5,19 +7,20 @@ from grasptune_sdk.errors import CheckpointError
 from grasptune_sdk.learn import checkpoint as ck
 from grasptune_sdk.learn.actor import ActorConfig, ActorCritic
 from grasptune_sdk.learn.encoder import ContactSemanticEncoder
+from grasptune_sdk.observation import LEGACY_STATE_DIM, STATE_DIM
 
 from .conftest import TINY
 
 
-def _modules():
-    enc = ContactSemanticEncoder(TINY)
+def _modules(cfg=TINY):
+    enc = ContactSemanticEncoder(cfg)
     with torch.no_grad():
         enc.normalizer.tactile_scale.fill_(2e-3)
     return {"encoder": enc, "actor": ActorCritic(ActorConfig(z_dim=TINY.z_dim, hidden=32))}
 
 
 def _x():
-    return (torch.rand(2, 64, 64),) * 3 + (torch.rand(2, 24), torch.rand(2, 3, 12))
+    return (torch.rand(2, 64, 64),) * 3 + (torch.rand(2, STATE_DIM), torch.rand(2, 3, 12))
 
 
 def test_round_trip_reproduces_outputs(tmp_path):
@@ -32,6 +35,31 @@ def test_round_trip_reproduces_outputs(tmp_path):
         expected = mods["actor"].mean(mods["encoder"].eval().encode(*x))
         torch.testing.assert_close(loaded.modules["actor"].mean(enc.encode(*x)), expected)
     assert expected.shape == (2, 4)
+
+
+def test_a_checkpoint_without_state_dim_is_the_legacy_layout_and_reads_the_state_prefix(tmp_path):
+    """Checkpoints written before the depth-target entries have no ``state_dim`` in their encoder config; they
+    load as the 24-entry layout and give the same actions whatever follows the prefix."""
+    legacy = dataclasses.replace(TINY, state_dim=LEGACY_STATE_DIM)
+    path = ck.save_checkpoint(tmp_path / "a.pt", "actor", _modules(legacy), {})
+    blob = torch.load(path, weights_only=True)
+    enc_cfg = {k: v for k, v in blob["configs"]["encoder"].items() if k != "state_dim"}
+    torch.save(dict(blob, configs=dict(blob["configs"], encoder=enc_cfg)), tmp_path / "old.pt")
+    loaded = ck.load_checkpoint(tmp_path / "old.pt", ("actor",))
+    enc, actor = loaded.modules["encoder"], loaded.modules["actor"]
+    assert enc.config.state_dim == LEGACY_STATE_DIM
+    x = _x()
+    tail_changed = x[3].clone()
+    tail_changed[:, LEGACY_STATE_DIM:] += 5.0
+    with torch.no_grad():
+        a = actor.mean(enc.encode(*x))
+        b = actor.mean(enc.encode(*x[:3], tail_changed, x[4]))
+    assert torch.equal(a, b)
+    # a current checkpoint reads every entry: the same change moves its action
+    cur = _modules()
+    with torch.no_grad():
+        assert not torch.equal(cur["actor"].mean(cur["encoder"].encode(*x)),
+                               cur["actor"].mean(cur["encoder"].encode(*x[:3], tail_changed, x[4])))
 
 
 def test_wrong_version_kind_architecture_and_garbage(tmp_path):

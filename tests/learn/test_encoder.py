@@ -6,12 +6,13 @@ import torch
 from grasptune_sdk.errors import InvalidInputError
 from grasptune_sdk.learn.encoder import ContactSemanticEncoder, EncoderConfig, contact_gate, film
 from grasptune_sdk.learn.heads import HeadConfig, StageIHeads, stage1_loss
+from grasptune_sdk.observation import STATE_DIM
 
 from .conftest import TINY
 
 
 def _inputs(b=3, area_px=(200.0, 150.0)):
-    state = torch.rand(b, 24)
+    state = torch.rand(b, STATE_DIM)
     state[:, 0], state[:, 1] = area_px[0] / 1000, area_px[1] / 1000
     return (torch.rand(b, 64, 64) * 0.3, torch.rand(b, 64, 64) * 1e-3, torch.rand(b, 64, 64) * 1e-3, state,
             torch.rand(b, 3, 12))

@@ -3,13 +3,14 @@ import pytest
 import torch
 
 from grasptune_sdk.learn.normalize import InputNormalizer
+from grasptune_sdk.observation import STATE_DIM
 
 
 def test_fit_and_apply():
     rng = np.random.default_rng(0)
     tl = np.zeros((50, 64, 64), np.float16)
     tl[:, 10:20, 10:20] = 2e-3
-    state = rng.normal(3.0, 2.0, (500, 24)).astype(np.float32)
+    state = rng.normal(3.0, 2.0, (500, STATE_DIM)).astype(np.float32)
     state[:, 17] = 0.0  # a flag never set in training
     history = rng.normal(0.0, 0.5, (500, 3, 12)).astype(np.float32)
     depth = rng.normal(0.25, 0.01, (50, 64, 64)).astype(np.float32)
