@@ -1,7 +1,7 @@
 """Where the learned policy loses to its scripted teacher: replay a recorded run's discordant trials with the
 policy as is and with one part of it swapped for the teacher's.
 
-    OMP_NUM_THREADS=1 python benchmarks/policy_probe.py RUN [--both 100] [--workers 2] [--out FILE]
+    OMP_NUM_THREADS=1 python benchmarks/policy_probe.py RUN [--both 100] [--workers 2] [--out FILE] [--policy-run RUN_B]
 
 ``RUN`` is a ``grasptune eval`` run with the ``scripted`` and ``grasptune`` controllers. The trials replayed are
 every admitted trial held by scripted only ("lost"), by GraspTune only ("won"), and ``--both`` trials held by
@@ -108,6 +108,19 @@ def _run(item: tuple[str, dict]) -> dict:
     return out
 
 
+def load_rows(run: Path, policy_run: Path | None = None) -> list[dict]:
+    """``run``'s result rows; with ``policy_run`` (a run of the ``grasptune`` controller alone, same seeds and
+    world, for example another checkpoint) its GraspTune rows replace ``run``'s."""
+    def rows_of(d: Path) -> list[dict]:
+        return [json.loads(line) for line in (d / "results.jsonl").read_text().splitlines() if line.strip()]
+
+    rows = rows_of(run)
+    if policy_run is None:
+        return rows
+    return [r for r in rows if r["controller"] != "grasptune"] + [
+        r for r in rows_of(policy_run) if r["controller"] == "grasptune"]
+
+
 def discordant(rows: list[dict], n_both: int) -> dict[str, list[dict]]:
     """The GraspTune rows of the admitted trials, grouped lost / won / both (``n_both`` sampled, seed 0)."""
     by = collections.defaultdict(dict)
@@ -132,9 +145,11 @@ def main() -> None:
     ap.add_argument("--both", type=int, default=100, help="trials held by both to replay as a control")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--policy-run", type=Path, default=None,
+                    help="a run of grasptune alone (same seeds) whose rows replace RUN's grasptune rows")
     args = ap.parse_args()
     config = json.loads((args.run / "run.json").read_text())
-    rows = [json.loads(line) for line in (args.run / "results.jsonl").read_text().splitlines() if line.strip()]
+    rows = load_rows(args.run, args.policy_run)
     groups = discordant(rows, args.both)
     items = [(g, r) for g, rs in groups.items() for r in rs]
     print(f"{args.run}: " + ", ".join(f"{g} {len(rs)}" for g, rs in groups.items()), flush=True)

@@ -1,13 +1,14 @@
 """How well the learned policy's pre-contact actions follow its scripted teacher's, on the policy's own states.
 
-    OMP_NUM_THREADS=1 python benchmarks/precontact_agreement.py RUN [--n 40]
+    OMP_NUM_THREADS=1 python benchmarks/precontact_agreement.py RUN [--n 40] [--policy-run RUN_B]
 
 ``RUN`` is a ``grasptune eval`` run with the ``scripted`` and ``grasptune`` controllers. On the first ``--n``
 trials that only scripted holds ("lost") and ``--n`` held by both (``policy_probe.py``'s sample), the run's
 policy drives each episode while the scripted controller is asked for its action on every observation. Every
 tick before a pad first touches logs both x and y actions. Per group and axis the script prints the
 least-squares slope of policy on teacher, the correlation, and how often the two signs agree where the
-teacher's |a| > 0.1.
+teacher's |a| > 0.1. ``--policy-run`` takes the GraspTune rows (and so the checkpoint) from a run of
+``grasptune`` alone on the same seeds.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from policy_probe import Shadowed, discordant  # this folder is on sys.path when the script runs
+from policy_probe import Shadowed, discordant, load_rows  # this folder is on sys.path when the script runs
 
 
 def main() -> None:
@@ -31,10 +32,12 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("run", type=Path)
     ap.add_argument("--n", type=int, default=40, help="trials per group")
+    ap.add_argument("--policy-run", type=Path, default=None,
+                    help="a run of grasptune alone (same seeds) whose rows replace RUN's grasptune rows")
     args = ap.parse_args()
     config = json.loads((args.run / "run.json").read_text())
     worker = TrialWorker(EvalConfig.from_json(config), str(args.run))
-    rows = [json.loads(line) for line in (args.run / "results.jsonl").read_text().splitlines() if line.strip()]
+    rows = load_rows(args.run, args.policy_run)
     groups = discordant(rows, args.n)
     policy = None
     for group in ("lost", "both"):
