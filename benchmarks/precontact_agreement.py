@@ -1,6 +1,6 @@
 """How well the learned policy's pre-contact actions follow its scripted teacher's, on the policy's own states.
 
-    OMP_NUM_THREADS=1 python benchmarks/precontact_agreement.py RUN [--n 40] [--policy-run RUN_B]
+    OMP_NUM_THREADS=1 python benchmarks/precontact_agreement.py RUN [--n 40] [--policy-run RUN_B] [--checkpoint PT]
 
 ``RUN`` is a ``grasptune eval`` run with the ``scripted`` and ``grasptune`` controllers. On the first ``--n``
 trials that only scripted holds ("lost") and ``--n`` held by both (``policy_probe.py``'s sample), the run's
@@ -8,7 +8,7 @@ policy drives each episode while the scripted controller is asked for its action
 tick before a pad first touches logs both x and y actions. Per group and axis the script prints the
 least-squares slope of policy on teacher, the correlation, and how often the two signs agree where the
 teacher's |a| > 0.1. ``--policy-run`` takes the GraspTune rows (and so the checkpoint) from a run of
-``grasptune`` alone on the same seeds.
+``grasptune`` alone on the same seeds; ``--checkpoint`` drives the same groups' trials with another policy.
 """
 
 from __future__ import annotations
@@ -34,6 +34,7 @@ def main() -> None:
     ap.add_argument("--n", type=int, default=40, help="trials per group")
     ap.add_argument("--policy-run", type=Path, default=None,
                     help="a run of grasptune alone (same seeds) whose rows replace RUN's grasptune rows")
+    ap.add_argument("--checkpoint", default=None, help="drive with this checkpoint instead of the rows' policy")
     args = ap.parse_args()
     config = json.loads((args.run / "run.json").read_text())
     worker = TrialWorker(EvalConfig.from_json(config), str(args.run))
@@ -43,7 +44,7 @@ def main() -> None:
     for group in ("lost", "both"):
         pairs = []
         for row in groups[group][:args.n]:
-            policy = policy or GraspTunePolicy(row.get("checkpoint"))
+            policy = policy or GraspTunePolicy(args.checkpoint or row.get("checkpoint"))
             shadowed = Shadowed(policy)
             trial = Trial(row["generator"], row["category"], row["occlusion"], row["trial"], row["seed"])
             worker.execute(trial, shadowed, GraspProposal(**row["proposal"]))
