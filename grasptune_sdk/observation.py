@@ -14,7 +14,7 @@ Layouts (fixed; learned checkpoints depend on them):
     14 last closing increment (normalised)                  15 freeze flag          16 strong-unilateral flag
     17 strict-ready flag   18 soft-ready flag   19 left-contact flag   20 right-contact flag
     21 refinement progress t / N_ref                        22 weak-side area / 1000   23 forward scale
-    24,25 depth target (x, y) / 15 mm: what the local depth image shows between the open fingers, TCP frame
+    24,25 depth target (x, y) / lateral bound (15 mm): what the local depth image shows between the open fingers, TCP frame
           (:func:`~grasptune_sdk.depth_cues.object_between_fingers`; 0 when nothing is seen)
     26 depth-target-seen flag
 

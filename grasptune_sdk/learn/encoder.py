@@ -117,8 +117,9 @@ class ContactSemanticEncoder(nn.Module):
     """Raw observation tensors -> ``(Z (B, z_dim), C (B, 7, d))``; see the module docstring.
 
     Inputs: depth, tactile_left, tactile_right (B, 64, 64) metres; state (B, STATE_DIM), of which the first
-    ``config.state_dim`` entries are read; history (B, 3, 12), in the layouts of :mod:`grasptune_sdk.observation`. ``C`` is the tactile block's query readout the Stage I
-    contact-query head reads; it has 0 slots when ``use_queries`` is off.
+    ``config.state_dim`` entries are read; history (B, 3, 12); layouts in :mod:`grasptune_sdk.observation`.
+    ``C`` is the tactile block's query readout the Stage I contact-query head reads; it has 0 slots when
+    ``use_queries`` is off.
     """
 
     def __init__(self, config: EncoderConfig | None = None) -> None:

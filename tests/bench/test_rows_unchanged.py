@@ -1,5 +1,6 @@
 """The throughput work of issue 14 changed no outcome: a small run reproduces, field for field, the rows the code
-before it wrote (tests/fixtures/rows_before_issue14.json, written by main at 83068c7).
+before it wrote (tests/fixtures/rows_before_issue14.json: the raw and scripted rows written by main at 83068c7;
+the grasptune rows regenerated when policy v6 shipped, in a run whose raw and scripted rows matched these).
 
 The run goes through ``evaluate.run`` in this process, so the scene-major trial order, the shared renderer
 of each model, the pad-only tactile reads and the pose checks are all on the path. Every field is compared
