@@ -36,7 +36,7 @@ import numpy as np
 
 from .closure import ClosureConfig, ClosureDecision
 from .contact import ContactFeatures
-from .depth_cues import LocalDepthCamera, object_between_fingers
+from .depth_cues import DepthTarget, LocalDepthCamera, object_between_fingers
 from .envelope import EnvelopeBounds
 
 POLICY_GRID = (64, 64)
@@ -72,7 +72,10 @@ class Observation:
     features: ContactFeatures  # the same contact features, typed, for rule-based controllers
     closure: ClosureDecision
     step: int
-    opening_m: float = float("nan")  # commanded finger opening (metres), for depth cues (depth_cues.py)
+    opening_m: float = float("nan")  # commanded finger opening (metres)
+    # what the depth image shows between the open fingers (TCP frame, metres; None: nothing seen), computed
+    # once per tick by the builder: state entries 24-26 and the scripted controller's pre-contact centring
+    depth_target: DepthTarget | None = None
 
 
 def resize_map(map_m: np.ndarray, shape: tuple[int, int] = POLICY_GRID) -> np.ndarray:
@@ -102,9 +105,11 @@ class ObservationBuilder:
         return np.array([residual[0] / b.lateral_m, residual[1] / b.lateral_m,
                          residual[2] / max(b.axial_max_m, 1e-9), residual[3] / b.yaw_rad])
 
-    def _depth_target_norm(self, depth_m: np.ndarray, opening_m: float) -> tuple[float, float, float]:
+    def _depth_target(self, depth_m: np.ndarray, opening_m: float) -> DepthTarget | None:
+        return object_between_fingers(depth_m, opening_m, self.camera) if np.isfinite(opening_m) else None
+
+    def _depth_target_norm(self, target: DepthTarget | None) -> tuple[float, float, float]:
         """(x, y) of the object between the open fingers over the lateral bound, and a seen flag."""
-        target = object_between_fingers(depth_m, opening_m, self.camera) if np.isfinite(opening_m) else None
         if target is None:
             return 0.0, 0.0, 0.0
         return target.x_m / self.bounds.lateral_m, target.y_m / self.bounds.lateral_m, 1.0
@@ -114,6 +119,7 @@ class ObservationBuilder:
         res_n = self._residual_norm(residual)
         # the cue is computed on the policy-grid depth, the very image the scripted teacher centres on
         depth = np.nan_to_num(resize_map(depth_m), nan=0.0, posinf=0.0, neginf=0.0)
+        target = self._depth_target(depth, opening_m)
         close_n = decision.close_cue
         opening_n = opening_m / self.max_opening_m
         state = np.array([
@@ -123,7 +129,7 @@ class ObservationBuilder:
             float(decision.freeze), float(decision.strong_unilateral), float(decision.strict_ready),
             float(decision.soft_ready), float(f.left.area_px > 0), float(f.right.area_px > 0),
             step / self.closure_cfg.max_refine_steps, f.weak_px / 1000.0, decision.forward_scale,
-            *self._depth_target_norm(depth, opening_m),
+            *self._depth_target_norm(target),
         ], dtype=np.float32)
         history = np.zeros((HISTORY_LEN, HISTORY_DIM), dtype=np.float32)
         for i, entry in enumerate(self._history):
@@ -133,4 +139,4 @@ class ObservationBuilder:
                           decision.forward_scale], dtype=np.float32)
         self._history.append(entry)
         return Observation(depth, resize_map(left_m), resize_map(right_m), state, history, f, decision, step,
-                           float(opening_m))
+                           float(opening_m), target)

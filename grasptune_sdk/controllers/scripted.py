@@ -9,7 +9,7 @@ Rules, all on policy-visible contact features (TCP frame; the left finger is at 
 * yaw: with both fingers in contact at different pad rows (a flat face touched at its corners), turn
   toward face alignment;
 * before any contact: move ``x`` and ``y`` toward the centroid of what the local depth image shows between
-  the open fingers (depth_cues.py), so a proposal that is off by more than the pad overlap still meets the
+  the open fingers (``obs.depth_target``, computed once per tick by the observation builder; depth_cues.py), so a proposal that is off by more than the pad overlap still meets the
   object on both pads;
 * approach ``z``: advance while the closure schedule allows forward motion (its forward-scale cue);
 * strong unilateral contact freezes forward motion and only relieves the loaded finger.
@@ -24,7 +24,6 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..depth_cues import LocalDepthCamera, object_between_fingers
 from ..observation import Observation
 from ..protocols import PolicyOutput
 from ..types import GraspProposal
@@ -52,9 +51,8 @@ class ScriptedController:
     name: ClassVar[str] = "scripted"
     refines: ClassVar[bool] = True
 
-    def __init__(self, config: ScriptedConfig | None = None, camera: LocalDepthCamera | None = None) -> None:
+    def __init__(self, config: ScriptedConfig | None = None) -> None:
         self.config = config or ScriptedConfig()
-        self.camera = camera or LocalDepthCamera()
 
     def reset(self, proposal: GraspProposal) -> None:
         pass
@@ -90,9 +88,7 @@ class ScriptedController:
     def _depth_centring(self, obs: Observation) -> tuple[float, float]:
         """(u_x, u_y) toward the object seen between the open fingers; zeros when nothing is seen."""
         c = self.config
-        if not np.isfinite(obs.opening_m):
-            return 0.0, 0.0
-        target = object_between_fingers(obs.depth_m, obs.opening_m, self.camera)
+        target = obs.depth_target
         if target is None:
             return 0.0, 0.0
         out = []

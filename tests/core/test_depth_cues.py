@@ -68,7 +68,7 @@ def test_real_wrist_camera_sees_the_offset_direction():
             lateral_m = refiner.builder.bounds.lateral_m
             np.testing.assert_allclose(obs.state[STATE_DEPTH_TARGET], np.float32([t.x_m, t.y_m]) / lateral_m,
                                        rtol=1e-6)
-            assert obs.state[STATE_DEPTH_SEEN] == 1.0
+            assert obs.state[STATE_DEPTH_SEEN] == 1.0 and obs.depth_target == t
             for axis, seen in enumerate((t.x_m, t.y_m)):
                 # the cue is the centroid of what lies between the fingers, biased toward the image centre when
                 # the object fills the gap: it may under-report an offset, never point the wrong way
