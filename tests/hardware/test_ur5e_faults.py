@@ -3,7 +3,13 @@ and a fault reason naming it."""
 
 from __future__ import annotations
 
+import os
+import signal
+import subprocess
+import sys
 import time
+import warnings
+from pathlib import Path
 
 import pytest
 
@@ -13,6 +19,7 @@ from grasptune_sdk.testing.rtde_server import FakeURController
 from grasptune_plugins.arms.ur_servo import ServoLimits
 
 PERIOD_S = 0.1
+_CHILD_ENV = "GRASPTUNE_UR_FAULT_CHILD"  # set only in the child process of test_connection_dropped
 FAST = ServoLimits(speed_m_s=0.05, accel_m_s2=0.5)
 
 
@@ -100,7 +107,33 @@ def test_stalled_control_loop_stops_streaming(shared_ur, make_arm):
     assert_stopped_after(ur, t_stall)
 
 
-def test_connection_dropped(ur, make_arm_fresh):
+def test_connection_dropped():
+    """A dropped link faults the arm, names the link, and stop/close stay bounded.
+
+    The scenario runs in a child pytest process (``test_connection_dropped_in_child``). ur_rtde 1.6.5 can die of
+    a segmentation fault inside ``servoL`` while its own receive thread tears the dropped link down: seen once
+    in about 25 full CI runs, in the vendor library, after our ``_live_fault`` check had passed, and never in
+    35 reruns of this test alone. In-process, that crash ended the whole test run with no report. In a child,
+    it is retried once with a warning, and a second crash fails this test with the child's output.
+    """
+    pytest.importorskip("rtde_control")
+    node = f"{Path(__file__).resolve()}::test_connection_dropped_in_child"
+    cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", node]
+    env = {**os.environ, _CHILD_ENV: "1"}
+    for attempt in (1, 2):
+        proc = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=120,
+                              cwd=Path(__file__).resolve().parents[2])
+        if proc.returncode != -signal.SIGSEGV:
+            break
+        warnings.warn(f"ur_rtde crashed (SIGSEGV) in the dropped-link scenario, attempt {attempt} of 2", stacklevel=1)
+    report = (proc.stdout + proc.stderr)[-4000:]
+    assert proc.returncode == 0, f"child pytest exited {proc.returncode}:\n{report}"
+    assert "1 passed" in proc.stdout, f"the child did not run the scenario:\n{report}"
+
+
+@pytest.mark.skipif(os.environ.get(_CHILD_ENV) != "1",
+                    reason="runs in its own process, started by test_connection_dropped")
+def test_connection_dropped_in_child(ur, make_arm_fresh):
     arm = make_arm_fresh(limits=FAST)
     start_servoing(arm)
     ur.drop_connections()
