@@ -4,8 +4,9 @@
 
 Both runs must have been made with the same generators, seeds and world (e.g. the final policy and its Stage III
 warm start, `grasptune eval ... --checkpoint stage3_warm.pt`). Prints held / admitted for each, the difference
-with the benchmark's normal-approximation interval (independent proportions, as every table here), and the
-trials only one of the two held.
+with the benchmark's normal-approximation interval (independent proportions, as every table here), the
+trials only one of the two held, and the paired interval and exact McNemar p from those discordant trials
+(`bench.stats.PairedDifference`: the sharper test, since both ran the same trials).
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import argparse
 import json
 from pathlib import Path
 
-from grasptune_sdk.bench.stats import Difference, Rate
+from grasptune_sdk.bench.stats import Difference, PairedDifference, Rate
 
 
 def _held(run: Path, controller: str) -> dict[tuple, bool]:
@@ -49,6 +50,9 @@ def main() -> None:
     lo, hi = d.ci95
     print(f"A - B: {d.diff * 100:+.1f} points [{lo * 100:+.1f}, {hi * 100:+.1f}]; held by A only {only_a}, "
           f"by B only {only_b}")
+    pd = PairedDifference(len(a), only_a, only_b)
+    plo, phi = pd.ci95
+    print(f"paired: {pd.diff * 100:+.1f} points [{plo * 100:+.1f}, {phi * 100:+.1f}]; exact McNemar p = {pd.mcnemar_p:.3g}")
 
 
 if __name__ == "__main__":

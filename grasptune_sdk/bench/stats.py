@@ -83,3 +83,39 @@ class Difference:
     def to_json(self) -> dict:
         return {"diff": self.diff, "ci95": list(self.ci95), "interval": "normal", "n_a": self.a.n, "n_b": self.b.n,
                 "small_n": self.small_n}
+
+
+@dataclass(frozen=True)
+class PairedDifference:
+    """The difference of two controllers' hold rates on the *same* ``n`` trials, from the discordant pairs.
+
+    ``only_a`` trials were held by A alone, ``only_b`` by B alone. The difference is ``(only_a - only_b) / n``;
+    its 95 % interval is the normal approximation for paired proportions,
+    ``+- z sqrt(only_a + only_b - (only_a - only_b)^2 / n) / n``, which is much narrower than
+    :class:`Difference`'s when the two agree on most trials. ``mcnemar_p`` is the exact two-sided McNemar test
+    (a binomial test of ``only_a`` among the discordant trials at one half).
+    """
+
+    n: int
+    only_a: int
+    only_b: int
+
+    @property
+    def diff(self) -> float:
+        return (self.only_a - self.only_b) / self.n if self.n else float("nan")
+
+    @property
+    def ci95(self) -> tuple[float, float]:
+        if not self.n:
+            return (float("nan"), float("nan"))
+        d = self.only_a - self.only_b
+        h = Z95 * math.sqrt(max(0.0, self.only_a + self.only_b - d * d / self.n)) / self.n
+        return (self.diff - h, self.diff + h)
+
+    @property
+    def mcnemar_p(self) -> float:
+        m, k = self.only_a + self.only_b, min(self.only_a, self.only_b)
+        if not m:
+            return 1.0
+        tail = sum(math.comb(m, i) for i in range(k + 1)) / 2.0**m
+        return min(1.0, 2.0 * tail)

@@ -116,3 +116,19 @@ def test_wilson_ends_are_exact_at_all_and_none():
 
     for n in range(1, 60):
         assert wilson(n, n)[1] == 1.0 and wilson(0, n)[0] == 0.0  # plot whiskers never go negative
+
+
+def test_paired_difference_by_hand():
+    from grasptune_sdk.bench.stats import PairedDifference
+
+    # v6 against scripted on the 1,291 fresh hard trials (docs/results.md): 6 held by v6 only, 14 by scripted only
+    pd = PairedDifference(1291, 6, 14)
+    assert pd.diff == pytest.approx(-8 / 1291)
+    half = 1.959963984540054 * math.sqrt(20 - 64 / 1291) / 1291
+    assert pd.ci95 == pytest.approx((-8 / 1291 - half, -8 / 1291 + half))
+    assert (round(pd.ci95[0] * 100, 1), round(pd.ci95[1] * 100, 1)) == (-1.3, 0.1)
+    # six losses and no win: exact two-sided p = 2 / 2^6
+    assert PairedDifference(300, 0, 6).mcnemar_p == pytest.approx(2 / 64)
+    assert PairedDifference(300, 3, 3).mcnemar_p == 1.0
+    assert PairedDifference(300, 0, 0).mcnemar_p == 1.0
+    assert math.isnan(PairedDifference(0, 0, 0).diff)
