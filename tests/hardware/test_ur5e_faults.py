@@ -72,6 +72,41 @@ def test_protective_stop_that_ends_the_script_is_named_as_such(shared_ur, make_a
     assert not arm._streamer.active
 
 
+class _StopBeforeServoL:
+    """The control interface, except that its next ``servoL`` lands just after a protective stop.
+
+    This is the race CI once hit: the streamer's check passed, then the script stopped, and ``servoL`` was
+    refused before either interface reported why. The fault must still name the protective stop.
+    """
+
+    def __init__(self, ctrl, ur):
+        self._ctrl, self._ur, self.refused = ctrl, ur, 0
+
+    def servoL(self, *args):
+        if not self.refused:
+            self._ur.protective_stop()
+            self.refused += 1
+            return False
+        return self._ctrl.servoL(*args)
+
+    def __getattr__(self, name):
+        return getattr(self._ctrl, name)
+
+
+def test_a_refused_servoL_names_the_protective_stop_behind_it(shared_ur, make_arm):
+    ur = shared_ur
+    arm = make_arm(limits=FAST)
+    start_servoing(arm)
+    real = arm._ctrl
+    arm._ctrl = _StopBeforeServoL(real, ur)
+    try:
+        fault = wait_fault(arm, 1.0) or ""
+    finally:
+        arm._ctrl = real
+    assert "servoL failed" in fault and "protective stop" in fault, fault
+    assert not arm._streamer.active
+
+
 @pytest.mark.parametrize("state, reason", [
     ({"robot_mode": 5}, "robot mode 5 IDLE"),
     ({"safety_mode": 5}, "safety mode 5 SAFEGUARD_STOP"),

@@ -38,6 +38,9 @@ from .ur_faults import RECEIVE_VARIABLES, StalenessMonitor, control_fault, recei
 from .ur_motion import wait_for_arrival
 from .ur_servo import ServoLimits, ServoStreamer
 
+# how long a refused servoL waits for the receive side to name its cause (25 RTDE frames at 500 Hz)
+REFUSAL_CAUSE_WAIT_S = 0.05
+
 # Paper, Deployment: 2.5 mm and 1 deg per unit action; per-command limits 3 mm and 2 deg.
 UR5E_ACTION_SCALE = ActionScale(x_m=0.0025, y_m=0.0025, z_m=0.0025, yaw_rad=math.radians(1.0),
                                 max_translation_norm_m=0.003, max_yaw_norm_rad=math.radians(2.0))
@@ -273,7 +276,23 @@ class UR5eRTDEArm:
         with self._ctrl_lock:  # servoL is realtime: it returns at once, no deadline thread needed
             ok = self._ctrl.servoL(pose_ur, 0.0, 0.0, self.servo_period_s, self.servo_lookahead_s, self.servo_gain)
         if not ok:
-            raise HardwareError("servoL returned False (control script not running?)")
+            raise HardwareError(self._named_cause(REFUSAL_CAUSE_WAIT_S) or "servoL returned False (control script "
+                                "not running?)")
+
+    def _named_cause(self, wait_s: float) -> str | None:
+        """The live fault the interfaces report within ``wait_s`` seconds, or None.
+
+        A refused ``servoL`` usually has a named cause (a protective stop, an ended script) that the receive side
+        shows one or more RTDE frames later than the control side refuses, later still on a loaded PC: waiting
+        a few frames for it names the fault instead of the symptom. Nothing is streamed meanwhile, and a refusal
+        means the script is not executing commands anyway.
+        """
+        end = time.monotonic() + wait_s
+        while True:
+            reason = self._live_fault()
+            if reason or time.monotonic() >= end:
+                return reason
+            time.sleep(0.002)
 
     def _keepalive(self) -> None:
         if self._can_command() and self._ctrl.isProgramRunning():
