@@ -60,7 +60,7 @@ def _run(row: dict) -> dict:
 
 
 def main() -> None:
-    from grasptune_sdk.bench.stats import Difference, Rate
+    from grasptune_sdk.bench.stats import Difference, PairedDifference, Rate
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("run", type=Path, help="a grasptune eval run folder (run.json, results.jsonl)")
@@ -101,9 +101,13 @@ def main() -> None:
             a, b = dd.ci95
             print(f"{name} at +-{args.lateral_mm:g} mm - recorded scripted at +-15 mm ({rec}/{n}): "
                   f"{100 * dd.diff:+.1f} pts [{100 * a:+.1f}, {100 * b:+.1f}]")
+    only_t = sum(r["teacher"] and not r["scripted"] for r in res)
+    only_s = sum(r["scripted"] and not r["teacher"] for r in res)
     print(f"teacher - scripted {100 * d.diff:+.1f} pts [{100 * lo:+.1f}, {100 * hi:+.1f}]; "
-          f"teacher only {sum(r['teacher'] and not r['scripted'] for r in res)}, "
-          f"scripted only {sum(r['scripted'] and not r['teacher'] for r in res)}")
+          f"teacher only {only_t}, scripted only {only_s}")
+    pd = PairedDifference(n, only_t, only_s)  # both ran the same trials: the sharper test
+    plo, phi = pd.ci95
+    print(f"paired: {100 * pd.diff:+.1f} pts [{100 * plo:+.1f}, {100 * phi:+.1f}]; exact McNemar p = {pd.mcnemar_p:.3g}")
     print("true lateral offset (largest component)   trials   scripted   teacher")
     for label, lo_mm, hi_mm in (("within 15 mm", -1.0, 15.0), ("15-20 mm", 15.0, 20.0), ("20-25 mm", 20.0, 25.0),
                                 ("past 25 mm", 25.0, float("inf"))):
