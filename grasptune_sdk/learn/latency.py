@@ -52,16 +52,29 @@ def synthetic_observation(seed: int = 0) -> Observation:
     return Observation(depth, left, right, state, history, f, decision, 0)
 
 
-def measure_latency(policy, obs: Observation | None = None, n: int = 1000, warmup: int = 100) -> LatencyResult:
-    """p50/p99 of ``policy.act(obs)`` in milliseconds over ``n`` calls after ``warmup`` calls, one thread."""
+def measure_latency(policy, obs: Observation | None = None, n: int = 1000, warmup: int = 100,
+                    period_s: float = 0.0) -> LatencyResult:
+    """p50/p99 of ``policy.act(obs)`` in milliseconds over ``n`` calls after ``warmup`` calls, one thread.
+
+    ``period_s`` 0 (the default) times the calls back to back. A positive ``period_s`` starts one call per
+    period on a fixed schedule and sleeps in between, as the Refiner's control loop does on a robot
+    (``0.01``: 100 Hz). The two differ on a busy machine: a process that never sleeps is preempted by the
+    scheduler like any other busy one, a loop that sleeps most of its period is woken ahead of them.
+    """
     if n < 100:
         raise InvalidInputError("n", n, "an integer >= 100 (a p99 needs at least 100 samples)")
+    if not (0.0 <= period_s <= 1.0):
+        raise InvalidInputError("period_s", period_s, "[0, 1] seconds (0: back to back)")
     obs = obs or synthetic_observation()
     torch.set_num_threads(1)
     for _ in range(warmup):
         policy.act(obs)
     times = np.empty(n)
+    period_ns, next_ns = int(period_s * 1e9), time.perf_counter_ns()
     for i in range(n):
+        if period_ns:  # an absolute schedule, so a late call does not shift the ones after it
+            next_ns += period_ns
+            time.sleep(max(0.0, (next_ns - time.perf_counter_ns()) / 1e9))
         t0 = time.perf_counter_ns()
         policy.act(obs)
         times[i] = (time.perf_counter_ns() - t0) / 1e6

@@ -1,4 +1,5 @@
 import numpy as np
+import time
 import pytest
 import torch
 
@@ -118,3 +119,24 @@ def test_latency_is_measured_through_act(actor_ckpt):
     assert 0 < r.p50_ms <= r.p99_ms <= r.max_ms < 1000
     with pytest.raises(InvalidInputError, match="n: got 10"):
         measure_latency(pol, n=10)
+
+
+def test_paced_latency_starts_one_step_per_period(actor_ckpt):
+    """``period_s`` > 0 runs the steps on a fixed schedule, as the control loop does: the k-th timed step starts
+    no earlier than k + 1 periods after the warm-up, and a period outside [0, 1] s is refused by name."""
+    pol = GraspTunePolicy(actor_ckpt)
+    starts = []
+    act = pol.act
+
+    def stamped(obs):
+        starts.append(time.perf_counter())
+        return act(obs)
+
+    pol.act = stamped
+    r = measure_latency(pol, n=100, warmup=5, period_s=0.004)
+    before, timed = starts[4], starts[5:]  # the last warm-up step starts before the schedule does
+    assert r.n == 100 and len(timed) == 100
+    assert all(t - before >= (k + 1) * 0.004 * 0.999 for k, t in enumerate(timed))
+    assert 0 < r.p50_ms <= r.p99_ms <= r.max_ms < 1000
+    with pytest.raises(InvalidInputError, match="period_s"):
+        measure_latency(pol, n=100, period_s=2.0)
