@@ -1,15 +1,14 @@
 """``SimWorld``: one MuJoCo scene (table, hand, one object, one occluder) and its episode logic.
 
-Physics (model, data, servo, tactile, depth) lives in the sibling modules; this module owns the per-episode
-randomisation, the model cache and the public entry points the Refiner and eval runner call.
+Physics (model, data, servo, tactile, depth) lives in the sibling modules and the compiled scenes in
+:mod:`.model_cache`; this module owns the per-episode randomisation and the public entry points the Refiner and
+eval runner call.
 """
 
 from __future__ import annotations
 
 import math
 import os
-from collections import OrderedDict
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
@@ -22,52 +21,26 @@ from ..geometry import apply_residual
 from ..types import GraspProposal
 from .arm import MAX_GRIP_FORCE_N, SimArm, mat_to_quat
 from .catalogue import ObjectModel, builtin_catalogue
-from .depth import (LOCAL_DEPTH_SIZE, TABLE_IN_WORKSPACE_M, WORKSPACE_SIZE_M, ProposalViews, SizedRenderer,
-                    WristDepthCamera, circle_camera_poses, ensure_headless_gl, intrinsics)
+from .depth import (TABLE_IN_WORKSPACE_M, WORKSPACE_SIZE_M, ProposalViews, SizedRenderer, WristDepthCamera,
+                    circle_camera_poses, intrinsics)
 from .episode import EpisodeSpec, SceneInfo, draw_episode
 from .judge import PrivilegedState, judge_hold, object_pose, privileged_state
+from .model_cache import CompiledScene, ModelCache
 from .occlusion import apply_occluder, parked
 from .oracle import oracle_grasp
 from .oracle_error import apply_oracle_error
 from .physics_draw import PhysicsDraw, draw_physics
 from .proposal import place_occluder_for_coverage, render_views, visible_object_points
-from .scene import SceneIds, build_model, pad_solref_tc_s
+from .scene import SceneIds, pad_solref_tc_s
 from .screen import ScreenResult, screen_against_cloud, screen_proposal, table_obstacles
 from .sensor_models import apply_depth_noise
 from .settle import SettleCache, settle
-from .shapes import lowest_point_m, surface_points
 from .tactile import SimTactile, TaxelLayout, check_grid_shape
 from ..world_config import OracleError, WorldConfig, world_config
 
 PARK_POSE_BASE = np.array([[1.0, 0, 0, 0], [0, -1.0, 0, 0], [0, 0, -1.0, 0.45], [0, 0, 0, 1]])  # top-down, high
-MODEL_CACHE_SIZE = 4
 DEFAULT_VIEWS = dict(width=640, height=480, focal_px=540.0, radius_m=0.6, polar_rad=math.pi / 6)
 DEPTH_NOISE_STREAM = 0xDE97
-
-
-@dataclass
-class _Entry:
-    """One compiled model with everything derived from it (cached per object)."""
-
-    model: mujoco.MjModel
-    data: mujoco.MjData
-    probe: mujoco.MjData
-    ids: SceneIds
-    layouts: tuple[TaxelLayout, TaxelLayout]
-    points_body: np.ndarray
-    lowest_z_m: float
-    nominal_mass: float
-    nominal_inertia: np.ndarray
-    nominal_ipos: np.ndarray
-    half_extent_m: np.ndarray
-    renderers: dict[tuple[int, int], SizedRenderer] = field(default_factory=dict)
-    gl: mujoco.Renderer | None = None  # one OpenGL upload of the model, shared by every image size
-
-    def close(self) -> None:
-        self.renderers.clear()
-        if self.gl is not None:
-            self.gl.close()
-            self.gl = None
 
 
 class SimWorld:
@@ -101,8 +74,8 @@ class SimWorld:
             from .meshes import load_objects_dir
 
             self._catalogue = load_objects_dir(Path(objects_dir), cache_dir=cache_dir)
-        self._cache: OrderedDict[str, _Entry] = OrderedDict()
-        self._entry: _Entry | None = None
+        self._models = ModelCache(self._catalogue, self.tactile_shape, self.grip_force_n, self.config)
+        self._entry: CompiledScene | None = None
         self._scene: SceneInfo | None = None
         self._rest_com_z = 0.0
         self.mount_pose_base = PARK_POSE_BASE.copy()
@@ -154,45 +127,14 @@ class SimWorld:
     def renderer(self, width: int, height: int) -> SizedRenderer:
         """A renderer of the current model at this size (the ``mujoco.Renderer`` API), created once and reused;
         all sizes share one OpenGL upload of the model (:class:`~.depth.SizedRenderer`)."""
-        entry = self._require()
-        key = (width, height)
-        if key not in entry.renderers:
-            if entry.gl is None:
-                ensure_headless_gl()
-                vis = entry.model.vis.global_
-                entry.gl = mujoco.Renderer(entry.model, height=vis.offheight, width=vis.offwidth)
-            entry.renderers[key] = SizedRenderer(entry.gl, width, height)
-        return entry.renderers[key]
+        return self._require().renderer(width, height)
 
-    def _require(self) -> _Entry:
+    def _require(self) -> CompiledScene:
         if self._closed:
             raise RuntimeError("SimWorld is closed")
         if self._entry is None:
             raise RuntimeError("call SimWorld.reset(EpisodeSpec(...)) first")
         return self._entry
-
-    def _load(self, category: str) -> _Entry:
-        if category in self._cache:
-            self._cache.move_to_end(category)
-            return self._cache[category]
-        obj = self._catalogue[category]
-        model = build_model(obj, self.tactile_shape, self.grip_force_n, self.config)
-        model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
-        ids = SceneIds.of(model)
-        layouts = tuple(TaxelLayout.of(model, s, g, self.tactile_shape)
-                        for s, g in zip(ids.tactile_sensors, (model.geom("plate_left").id, model.geom("plate_right").id)))
-        points = surface_points(obj)
-        entry = _Entry(model, mujoco.MjData(model), mujoco.MjData(model), ids, layouts,  # type: ignore[arg-type]
-                       points, lowest_point_m(obj), float(model.body_mass[ids.object_body]),
-                       model.body_inertia[ids.object_body].copy(), model.body_ipos[ids.object_body].copy(),
-                       (points.max(axis=0) - points.min(axis=0)) / 2.0)
-        self._cache[category] = entry
-        self._entry = entry
-        self.renderer(LOCAL_DEPTH_SIZE, LOCAL_DEPTH_SIZE)  # GL context setup (~0.1 s) belongs to loading, not ticks
-        while len(self._cache) > MODEL_CACHE_SIZE:
-            _, old = self._cache.popitem(last=False)
-            old.close()
-        return entry
 
     # -- episodes ---------------------------------------------------------------------------------------
     def reset(self, spec: EpisodeSpec) -> SceneInfo:
@@ -202,8 +144,7 @@ class SimWorld:
         draw = draw_episode(spec, self.categories, self.config.pad_friction_range)
         friction, mass_scale, xy, yaw, rng = draw.friction, draw.mass_scale, draw.xy_m, draw.yaw_rad, draw.rng
 
-        entry = self._load(spec.category)
-        self._entry = entry
+        entry = self._entry = self._models.get(spec.category)
         self._views_cache.clear()
         self._obstacles: np.ndarray | None = None
         m, d, ids = entry.model, entry.data, entry.ids
@@ -273,7 +214,7 @@ class SimWorld:
             self._occluders.pop(next(iter(self._occluders)))
         return result
 
-    def _apply_realistic_physics(self, entry: _Entry, phys: PhysicsDraw) -> None:
+    def _apply_realistic_physics(self, entry: CompiledScene, phys: PhysicsDraw) -> None:
         """Torsion, table friction, finger and palm friction and the centre of mass of a realistic world.
 
         The ideal world leaves all of them as compiled, so its episodes stay bit-identical to earlier runs.
@@ -445,9 +386,7 @@ class SimWorld:
             return
         if self._entry is not None:
             self.arm.stop()
-        for entry in self._cache.values():
-            entry.close()
-        self._cache.clear()
+        self._models.close()
         self._entry = None
         self._closed = True
 
