@@ -1,8 +1,8 @@
 """What the gap between two policy steps costs: the shipped policy's ``act()`` timed back to back, and one step
 per period with the time between spent asleep or spinning, in rounds that alternate the modes.
 
-    OMP_NUM_THREADS=1 python benchmarks/policy_gap.py                    # 10 ms (the arm's 100 Hz), 2 rounds
-    OMP_NUM_THREADS=1 python benchmarks/policy_gap.py --period-ms 5 -n 300
+    OMP_NUM_THREADS=1 python benchmarks/policy_gap.py                    # 100 ms (the UR5e loop's 10 Hz), 2 rounds
+    OMP_NUM_THREADS=1 python benchmarks/policy_gap.py --period-ms 10     # the simulated loop's 100 Hz
 
 ``sleep`` is what the UR5e loop does between ticks (``time.sleep`` to an absolute deadline); ``spin`` waits
 for the same deadline in a busy loop, so the core never idles; ``back-to-back`` has no gap. If ``spin`` is as
@@ -40,8 +40,8 @@ def timed(policy, obs, n: int, period_s: float, wait: str) -> np.ndarray:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--checkpoint", default=None, help="policy checkpoint (default: the shipped policy)")
-    ap.add_argument("--period-ms", type=float, default=10.0, help="the schedule's period for sleep and spin")
-    ap.add_argument("-n", type=int, default=600, help="timed steps per mode and round")
+    ap.add_argument("--period-ms", type=float, default=100.0, help="the schedule's period for sleep and spin")
+    ap.add_argument("-n", type=int, default=300, help="timed steps per mode and round")
     ap.add_argument("--rounds", type=int, default=2)
     args = ap.parse_args()
     if not 0.0 < args.period_ms <= 1000.0:

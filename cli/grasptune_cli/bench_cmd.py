@@ -18,8 +18,8 @@ def latency(
     n: int = typer.Option(1000, "-n", help="Timed policy steps after the warm-up (>= 100)."),
     warmup: int = typer.Option(100, help="Untimed steps first."),
     jit: bool = typer.Option(False, help="Use the TorchScript path."),
-    period_ms: float = typer.Option(0.0, help="Start one step per period and sleep in between, as the control "
-                                    "loop does (10 = 100 Hz); 0 times the steps back to back."),
+    period_ms: float = typer.Option(0.0, help="Start one step per period and sleep in between, as the arm's loop "
+                                    "does (100 = the UR5e loop's 10 Hz); 0 times the steps back to back."),
     json_out: bool = typer.Option(False, "--json", help='One line: {"p50_ms", "p99_ms", "n", "period_ms", "load_avg_1m"}.'),
 ) -> None:
     """One policy step (encoder + actor, one sample, CPU, one thread) through GraspTunePolicy.act."""

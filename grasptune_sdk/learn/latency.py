@@ -57,9 +57,10 @@ def measure_latency(policy, obs: Observation | None = None, n: int = 1000, warmu
     """p50/p99 of ``policy.act(obs)`` in milliseconds over ``n`` calls after ``warmup`` calls, one thread.
 
     ``period_s`` 0 (the default) times the calls back to back. A positive ``period_s`` starts one call per
-    period on a fixed schedule and sleeps in between, as the Refiner's control loop does on a robot
-    (``0.01``: 100 Hz). The two differ on a busy machine: a process that never sleeps is preempted by the
-    scheduler like any other busy one, a loop that sleeps most of its period is woken ahead of them.
+    period on a fixed schedule and sleeps in between, as the UR5e arm's loop does between ticks (``0.1``: its
+    10 Hz). The paced step is the slower one: after a gap of a few milliseconds its data is no longer in the
+    caches (on the 2-vCPU development VM, p50 ~1.5 ms back to back and ~3 ms at 10-100 ms periods;
+    docs/results.md).
     """
     if n < 100:
         raise InvalidInputError("n", n, "an integer >= 100 (a p99 needs at least 100 samples)")
