@@ -5,9 +5,9 @@ per period with the time between spent asleep or spinning, in rounds that altern
     OMP_NUM_THREADS=1 python benchmarks/policy_gap.py --period-ms 10     # the simulated loop's 100 Hz
 
 ``sleep`` is what the UR5e loop does between ticks (``time.sleep`` to an absolute deadline); ``spin`` waits
-for the same deadline in a busy loop, so the core never idles; ``back-to-back`` has no gap. If ``spin`` is as
-slow as ``sleep``, the extra cost is not the CPU waking up but the step's data (its ~3.9 MB of weights)
-having left the caches during the gap. Prints p50 / p99 in ms per mode and round, and the load average.
+for the same deadline in a busy loop, so the core never idles; ``back-to-back`` has no gap. What ``spin``
+saves against ``sleep`` is the cost of the core waking up; what both lose against ``back-to-back`` beyond that
+is the step's data (its ~3.9 MB of weights) having left the caches during the gap. Prints p50 / p99 in ms per mode and round, and the load average.
 """
 
 from __future__ import annotations
