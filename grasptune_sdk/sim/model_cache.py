@@ -1,8 +1,8 @@
 """Compiled scenes, one per object class: built once, the last few kept, one OpenGL upload each.
 
-Compiling a scene (table, hand, taxel plates, one object) takes ~0.26 s and uploading it to an OpenGL
-context ~0.1-0.2 s, against ~0.1 s for a whole episode's reset of a class already compiled, so
-:class:`~.world.SimWorld` keeps the :data:`MODEL_CACHE_SIZE` most recently used classes. The per-episode
+Changing class costs 0.2-0.6 s (compiling the scene of table, hand, taxel plates and object, plus its OpenGL
+upload), a reset within a class 2-10 ms (docs/simulation.md "Measured"), so :class:`~.world.SimWorld` keeps
+the :data:`MODEL_CACHE_SIZE` most recently used classes. The per-episode
 randomisation (mass, friction, centre of mass, occluder) is written into the cached model at each reset, so a
 cached scene carries nothing from one episode into the next.
 """
