@@ -21,6 +21,7 @@ def test_paced_latency_prints_one_json_line():
 
 
 def test_a_period_out_of_range_is_refused_before_loading_the_policy():
-    res = run(["--period-ms", "-1"])
+    # a checkpoint that does not exist: had the policy been loaded first, the error would name it instead
+    res = run(["--period-ms", "-1", "--checkpoint", "/nonexistent/policy.pt"])
     assert res.returncode == 2
     assert "--period-ms" in res.stderr and "[0, 1000] milliseconds" in res.stderr and "Traceback" not in res.stderr
