@@ -114,7 +114,8 @@ def _run(job: tuple[dict, float, int, tuple[float, ...], float, bool]) -> dict:
         if (i, j) != (0, 0):
             o = w.execute(trial, ScriptedController(), _shifted(proposal, i * luck_m, j * luck_m))
             luck[f"{i * luck_m * 1e3:+.2f},{j * luck_m * 1e3:+.2f}"] = bool(o.stable_hold)
-    return {"category": row["category"], "occlusion": row["occlusion"], "seed": row["seed"],
+    return {"generator": row["generator"], "category": row["category"], "occlusion": row["occlusion"],
+            "trial": row["trial"], "seed": row["seed"],
             "recorded_reason": row.get("reason"), "mode": failure_mode(row),
             "replay_held": bool(replay.stable_hold), "aims": aims, "luck": luck}
 
@@ -158,6 +159,7 @@ def main() -> None:
     if args.out:
         args.out.write_text("".join(json.dumps(r) + "\n" for r in res))
     _report(res, len(scripted), sum(r["stable_hold"] for r in scripted), config.get("world"), args)
+    _per_generator(res, scripted)
 
 
 def _report(res: list[dict], n_admitted: int, held: int, world: str | None, args) -> None:
@@ -192,6 +194,18 @@ def _report(res: list[dict], n_admitted: int, held: int, world: str | None, args
     counts = collections.Counter(k for r in res for k, v in r["aims"].items() if v)
     print("variants that hold most often (aims: x mm, y mm, yaw deg; failures held):",
           ", ".join(f"{k}: {v}" for k, v in counts.most_common(6)))
+
+
+def _per_generator(res: list[dict], scripted: list[dict]) -> None:
+    """With more than one generator in the run: scripted holds and the ceiling per generator."""
+    generators = sorted({r["generator"] for r in scripted})
+    if len(generators) < 2:
+        return
+    for g in generators:
+        rows = [r for r in scripted if r["generator"] == g]
+        rescued = sum(any(r["aims"].values()) for r in res if r["generator"] == g)
+        held = sum(r["stable_hold"] for r in rows)
+        print(f"{g:18s} scripted {held}/{len(rows)}, ceiling {held + rescued}/{len(rows)} (+{rescued})")
 
 
 if __name__ == "__main__":
