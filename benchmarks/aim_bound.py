@@ -19,8 +19,9 @@ settings, proposal and episode seed, the runner's own ``TrialWorker.execute``):
 
 The ceiling is the recorded scripted holds plus the failures some variant holds. The search reads sim truth
 only through the outcome (an oracle over outcomes, choosing per trial), so it bounds every controller of the
-family searched; it is not a policy. Prints the counts and, per failure mode, how many each arm rescues;
-``--out`` writes per-trial verdicts (JSON lines).
+family searched; it is not a policy. Prints the counts, how many each arm rescues per failure mode and, for a
+run with several generators, the ceiling per generator; ``--out`` writes per-trial verdicts (JSON lines, each
+naming its generator, class, occlusion, trial and seed).
 """
 
 from __future__ import annotations
