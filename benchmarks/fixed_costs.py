@@ -46,11 +46,15 @@ def noise_draws(repeats: int) -> None:
 
 def tokenizer(repeats: int) -> None:
     from grasptune_sdk.learn.policy import GraspTunePolicy
+    from grasptune_sdk.observation import POLICY_GRID
 
     tokens = GraspTunePolicy()._step.tokens  # the shipped policy's stacked tokenizer kernels
     weight, bias, patch = tokens.weight, tokens.bias, tokens.stride[0]
-    x = torch.randn(1, 3, 64, 64, generator=torch.Generator().manual_seed(0))
-    n = 64 // patch
+    # the matmul form below is the convolution only for square, unpadded patches that tile a square grid
+    if tokens.padding != (0, 0) or weight.shape[-2:] != (patch, patch) or POLICY_GRID != (POLICY_GRID[0],) * 2:
+        raise SystemExit("fixed_costs.py: the policy's tokenizer is not a square unpadded patchify")
+    x = torch.randn(1, 3, *POLICY_GRID, generator=torch.Generator().manual_seed(0))
+    n = POLICY_GRID[0] // patch
 
     def conv() -> torch.Tensor:
         return F.conv2d(x, weight, bias, tokens.stride, tokens.padding, groups=3)
